@@ -1,0 +1,65 @@
+use std::path::PathBuf;
+
+/// Errors of `btf-io`: each names the file and, for malformed data, the byte offset.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// Reading or writing failed at the operating-system level.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is not what its signature or header claims.
+    #[error("{}: invalid file at byte {offset}: {what}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// Byte offset of the offending field.
+        offset: u64,
+        /// What is wrong.
+        what: String,
+    },
+    /// A valid file using a feature this crate does not implement.
+    #[error("{}: unsupported: {what}", path.display())]
+    Unsupported {
+        /// The file.
+        path: PathBuf,
+        /// The feature.
+        what: String,
+    },
+    /// The data would need more memory than the configured [`crate::Limits`] allow.
+    #[error("{context}: needs {needed} bytes, more than the limit of {limit} bytes (raise it with Limits::max_bytes)")]
+    TooLarge {
+        /// What was about to be allocated (file name or description).
+        context: String,
+        /// Bytes needed.
+        needed: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// Arguments that do not fit the data (a crop outside the texture, an index out of range).
+    #[error("{0}")]
+    Argument(String),
+    /// A colour model problem.
+    #[error(transparent)]
+    Color(#[from] btf_color::Error),
+}
+
+/// Result type of `btf-io`.
+pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// An [`Error::Io`] for `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io { path: path.into(), source }
+    }
+
+    /// An [`Error::Invalid`] for `path` at `offset`.
+    pub fn invalid(path: impl Into<PathBuf>, offset: u64, what: impl Into<String>) -> Self {
+        Error::Invalid { path: path.into(), offset, what: what.into() }
+    }
+}

@@ -1,0 +1,35 @@
+//! The data model of a measured material and the files it travels in.
+//!
+//! A [`Btf`] holds `W×H` texels, a light and a view [`Sampling`] and per channel the
+//! matrix `B ∈ R^{n×m}` of method.md §1: `n = views·lights` direction pairs (row
+//! `v·nL + l`, light fastest, as the Bonn files), `m = W·H` texels (`y·W + x`). Design
+//! decision: one texel's ABRDF is contiguous, so a channel is a column-major `n×m`
+//! matrix that linear-model code can view without a copy.
+//!
+//! This crate knows nothing of models, sampling strategies or reconstruction. Every
+//! allocation sized by a file header is checked against [`Limits`] first, and every file
+//! is written through [`write_atomic`] (temp file + rename).
+//!
+//! ```
+//! use btf_io::{Btf, Limits, Sampling};
+//! let dome = Sampling::regular_hemisphere(3, 6);
+//! let mut btf = Btf::zeros(4, 2, vec!["R".into(), "G".into(), "B".into()],
+//!     dome.clone(), dome, &Limits::default()).unwrap();
+//! btf.abrdf_mut(0, 1, 1).fill(0.5);
+//! assert_eq!(btf.abrdf(0, 1, 1).len(), btf.pairs());
+//! assert_eq!(btf.channel_matrix(0).dim(), (btf.pairs(), 8));
+//! ```
+
+mod atomic;
+mod btf;
+mod direction;
+mod error;
+mod progress;
+mod sampling;
+
+pub use atomic::{write_atomic, write_atomic_with};
+pub use btf::{Btf, Limits, Metadata};
+pub use direction::Direction;
+pub use error::{Error, Result};
+pub use progress::{Flow, NoProgress, Progress};
+pub use sampling::Sampling;

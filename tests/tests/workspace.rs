@@ -1,0 +1,101 @@
+//! Repository rules checked as plain tests ("tidy"): the crate dependency graph flows one
+//! way, as ARCHITECTURE.md draws it, and every crate inherits the workspace settings.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::PathBuf;
+use std::process::Command;
+
+/// Allowed normal dependencies between the workspace's own crates (ARCHITECTURE.md).
+/// A crate missing here is an error: a new crate must be placed in the graph.
+fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
+    BTreeMap::from([
+        ("btf-color", &[][..]),
+        ("btf-linalg", &[][..]),
+        ("btf-io", &["btf-color", "btf-linalg"][..]),
+        ("btf-synth", &["btf-io", "btf-color"][..]),
+        ("btf-model", &["btf-io", "btf-color", "btf-linalg"][..]),
+        ("btf-sampling", &["btf-model", "btf-io", "btf-color", "btf-linalg"][..]),
+        ("btf-recon", &["btf-model", "btf-sampling", "btf-io", "btf-color", "btf-linalg"][..]),
+        ("btf-render", &["btf-io", "btf-color"][..]),
+        (
+            "btf-cli",
+            &[
+                "btf-color", "btf-linalg", "btf-io", "btf-synth", "btf-model", "btf-sampling",
+                "btf-recon", "btf-render",
+            ][..],
+        ),
+        ("xtask", &[][..]),
+        (
+            "tests",
+            &[
+                "btf-color", "btf-linalg", "btf-io", "btf-synth", "btf-model", "btf-sampling",
+                "btf-recon", "btf-render", "btf-cli",
+            ][..],
+        ),
+    ])
+}
+
+fn workspace_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ sits in the root").to_path_buf()
+}
+
+fn metadata() -> serde_json::Value {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = Command::new(cargo)
+        .args(["metadata", "--format-version", "1", "--no-deps", "--offline"])
+        .current_dir(workspace_root())
+        .output()
+        .expect("cargo metadata runs");
+    assert!(out.status.success(), "cargo metadata failed: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON")
+}
+
+#[test]
+fn dependencies_flow_one_way() {
+    let meta = metadata();
+    let allowed = allowed();
+    let members: BTreeSet<String> = meta["packages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap().to_string())
+        .collect();
+    let mut problems = Vec::new();
+    for package in meta["packages"].as_array().unwrap() {
+        let name = package["name"].as_str().unwrap();
+        let Some(ok) = allowed.get(name) else {
+            problems.push(format!("{name} is not placed in the dependency graph (tests/tests/workspace.rs, ARCHITECTURE.md)"));
+            continue;
+        };
+        for dep in package["dependencies"].as_array().unwrap() {
+            let dep_name = dep["name"].as_str().unwrap();
+            if !members.contains(dep_name) {
+                continue;
+            }
+            let kind = dep["kind"].as_str();
+            if dep_name == "btf-cli" && name != "tests" {
+                problems.push(format!("{name} depends on btf-cli; nothing may"));
+            }
+            // Dev-dependencies may reach further down (a test fixture from btf-synth),
+            // never up to the CLI; normal and build dependencies must follow the graph.
+            if kind != Some("dev") && !ok.contains(&dep_name) {
+                problems.push(format!("{name} → {dep_name} is not an allowed edge"));
+            }
+        }
+    }
+    assert!(problems.is_empty(), "dependency graph violations:\n{}", problems.join("\n"));
+}
+
+#[test]
+fn every_crate_inherits_workspace_settings() {
+    let root = workspace_root();
+    let meta = metadata();
+    for package in meta["packages"].as_array().unwrap() {
+        let manifest = PathBuf::from(package["manifest_path"].as_str().unwrap());
+        let text = std::fs::read_to_string(&manifest).unwrap();
+        let rel = manifest.strip_prefix(&root).unwrap_or(&manifest).display().to_string();
+        assert!(text.contains("[lints]") && text.contains("workspace = true"), "{rel}: must inherit [workspace.lints]");
+        assert!(text.contains("version.workspace = true"), "{rel}: must inherit the workspace version");
+        assert!(text.contains("edition.workspace = true"), "{rel}: must inherit the workspace edition");
+    }
+}
