@@ -26,6 +26,7 @@ mod direction;
 mod error;
 mod progress;
 mod sampling;
+mod source;
 
 pub use atomic::{write_atomic, write_atomic_with};
 pub use btf::{Btf, Limits, Metadata};
@@ -33,3 +34,4 @@ pub use direction::Direction;
 pub use error::{Error, Result};
 pub use progress::{Flow, NoProgress, Progress};
 pub use sampling::Sampling;
+pub use source::MaterialSource;
