@@ -1,0 +1,253 @@
+//! Decompositions: thin SVD, singular values, thin QR, symmetric eigen.
+
+use faer::Par;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::evd::ComputeEigenvectors;
+use faer::linalg::svd::ComputeSvdVectors;
+use ndarray::{Array1, Array2, ArrayView2, ShapeBuilder};
+
+use crate::real::check_finite;
+use crate::view::{col_mut, mat_mut, mat_ref};
+use crate::{Error, Real, Result};
+
+/// A thin singular value decomposition `A = U · diag(s) · Vᵀ`.
+///
+/// For an m×n input with `r = min(m, n)` (or `k` for the truncated variants):
+/// `u` is m×r with orthonormal columns, `s` holds the r singular values, non-negative
+/// and in descending order, and `v` is n×r with orthonormal columns. Both matrices are
+/// column-major. The sign of each singular-vector pair is arbitrary.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThinSvd<T> {
+    /// Left singular vectors, m×r, column-major.
+    pub u: Array2<T>,
+    /// Singular values, descending, non-negative.
+    pub s: Array1<T>,
+    /// Right singular vectors, n×r, column-major (note: `V`, not `Vᵀ`).
+    pub v: Array2<T>,
+}
+
+/// The parallelism used for decompositions: the whole global rayon pool.
+#[inline]
+pub(crate) fn par() -> Par {
+    Par::rayon(0)
+}
+
+/// The thin SVD of `a` (m×n): `U` m×r, `s` (r), `V` n×r with `r = min(m, n)`.
+///
+/// Accepts any strides; the outputs are written by faer directly into column-major
+/// ndarray buffers (no full-size `U` is ever formed).
+///
+/// # Errors
+/// [`Error::NonFinite`] if `a` holds NaN/∞, [`Error::NoConvergence`] if the iteration
+/// limit is reached.
+pub fn thin_svd<T: Real>(a: ArrayView2<'_, T>) -> Result<ThinSvd<T>> {
+    check_finite(&a, "thin_svd: a")?;
+    let (m, n) = a.dim();
+    let r = m.min(n);
+    let mut u = Array2::<T>::zeros((m, r).f());
+    let mut v = Array2::<T>::zeros((n, r).f());
+    let mut s = Array1::<T>::zeros(r);
+    if r > 0 {
+        let par = par();
+        let req = faer::linalg::svd::svd_scratch::<T>(
+            m,
+            n,
+            ComputeSvdVectors::Thin,
+            ComputeSvdVectors::Thin,
+            par,
+            Default::default(),
+        );
+        let mut buf = MemBuffer::new(req);
+        faer::linalg::svd::svd(
+            mat_ref(a),
+            col_mut(s.view_mut()).as_diagonal_mut(),
+            Some(mat_mut(u.view_mut())),
+            Some(mat_mut(v.view_mut())),
+            par,
+            MemStack::new(&mut buf),
+            Default::default(),
+        )
+        .map_err(|_| Error::NoConvergence { what: "thin_svd", rows: m, cols: n })?;
+    }
+    Ok(ThinSvd { u, s, v })
+}
+
+/// The singular values of `a`, non-negative and descending (`min(m, n)` of them).
+///
+/// Cheaper than [`thin_svd`]: no singular vectors are formed.
+///
+/// # Errors
+/// As [`thin_svd`].
+pub fn singular_values<T: Real>(a: ArrayView2<'_, T>) -> Result<Array1<T>> {
+    check_finite(&a, "singular_values: a")?;
+    let (m, n) = a.dim();
+    let r = m.min(n);
+    let mut s = Array1::<T>::zeros(r);
+    if r > 0 {
+        let par = par();
+        let req = faer::linalg::svd::svd_scratch::<T>(
+            m,
+            n,
+            ComputeSvdVectors::No,
+            ComputeSvdVectors::No,
+            par,
+            Default::default(),
+        );
+        let mut buf = MemBuffer::new(req);
+        faer::linalg::svd::svd(
+            mat_ref(a),
+            col_mut(s.view_mut()).as_diagonal_mut(),
+            None,
+            None,
+            par,
+            MemStack::new(&mut buf),
+            Default::default(),
+        )
+        .map_err(|_| Error::NoConvergence { what: "singular_values", rows: m, cols: n })?;
+    }
+    Ok(s)
+}
+
+/// The 2-norm condition number `σmax / σmin` of `a`, in f64.
+///
+/// `σmin` is the smallest of the `min(m, n)` singular values, so for a wide or tall
+/// matrix this is the condition number of the map restricted to its domain (tall) or
+/// range (wide). Returns `+∞` if `σmin == 0` (also for the zero matrix).
+///
+/// # Errors
+/// As [`thin_svd`], and [`Error::InvalidParameter`] for an empty matrix.
+pub fn condition_number<T: Real>(a: ArrayView2<'_, T>) -> Result<f64> {
+    let s = singular_values(a)?;
+    let (Some(&max), Some(&min)) = (s.first(), s.last()) else {
+        return Err(Error::InvalidParameter {
+            what: "condition_number",
+            reason: format!("empty {}×{} matrix", a.nrows(), a.ncols()),
+        });
+    };
+    let (max, min) = (max.to_f64(), min.to_f64());
+    Ok(if min == 0.0 { f64::INFINITY } else { max / min })
+}
+
+/// The thin QR decomposition `A = Q · R` of `a` (m×n), Householder-based.
+///
+/// Returns `(Q, R)` with `Q` m×p (orthonormal columns) and `R` p×n upper trapezoidal,
+/// `p = min(m, n)`, both column-major. `Q` is orthonormal even when `a` is rank
+/// deficient. No pivoting: use [`thin_svd`] when the rank is in doubt.
+///
+/// # Errors
+/// [`Error::NonFinite`] if `a` holds NaN/∞.
+pub fn thin_qr<T: Real>(a: ArrayView2<'_, T>) -> Result<(Array2<T>, Array2<T>)> {
+    check_finite(&a, "thin_qr: a")?;
+    Ok(qr_unchecked(a))
+}
+
+/// [`thin_qr`] without the finiteness check (NaN in, NaN out; Householder QR has no
+/// iteration that could fail to stop).
+pub(crate) fn qr_unchecked<T: Real>(a: ArrayView2<'_, T>) -> (Array2<T>, Array2<T>) {
+    let (m, n) = a.dim();
+    let p = m.min(n);
+    let mut q = Array2::<T>::zeros((m, p).f());
+    let mut r = Array2::<T>::zeros((p, n).f());
+    if p > 0 {
+        let qr = faer::linalg::solvers::Qr::new(mat_ref(a));
+        mat_mut(q.view_mut()).copy_from(qr.compute_thin_Q());
+        mat_mut(r.view_mut()).copy_from(qr.thin_R());
+    }
+    (q, r)
+}
+
+/// The orthonormal basis `Q` (m×min(m, n)) of the thin QR of `a`.
+///
+/// The columns span the range of `a` when `a` has full column rank; they are always
+/// orthonormal (to rounding), whatever the rank. No finiteness check: NaN in, NaN out.
+pub fn orthonormalize<T: Real>(a: ArrayView2<'_, T>) -> Array2<T> {
+    let (m, n) = a.dim();
+    let p = m.min(n);
+    let mut q = Array2::<T>::zeros((m, p).f());
+    if p > 0 {
+        let qr = faer::linalg::solvers::Qr::new(mat_ref(a));
+        mat_mut(q.view_mut()).copy_from(qr.compute_thin_Q());
+    }
+    q
+}
+
+/// Eigenvalues (ascending) and eigenvectors (columns, orthonormal, column-major) of the
+/// symmetric matrix `a`.
+///
+/// Only the **lower triangle** of `a` is read; the strict upper triangle is ignored.
+///
+/// # Panics
+/// If `a` is not square.
+///
+/// # Errors
+/// [`Error::NonFinite`] if the lower triangle holds NaN/∞, [`Error::NoConvergence`] if
+/// the iteration limit is reached.
+#[track_caller]
+pub fn symmetric_eigen<T: Real>(a: ArrayView2<'_, T>) -> Result<(Array1<T>, Array2<T>)> {
+    let n = square(&a, "symmetric_eigen");
+    check_lower_finite(&a, "symmetric_eigen: a")?;
+    let mut w = Array1::<T>::zeros(n);
+    let mut vecs = Array2::<T>::zeros((n, n).f());
+    if n > 0 {
+        evd(a, &mut w, Some(&mut vecs), "symmetric_eigen")?;
+    }
+    Ok((w, vecs))
+}
+
+/// Eigenvalues (ascending) of the symmetric matrix `a`; only the lower triangle is read.
+///
+/// # Panics
+/// If `a` is not square.
+///
+/// # Errors
+/// As [`symmetric_eigen`].
+#[track_caller]
+pub fn symmetric_eigenvalues<T: Real>(a: ArrayView2<'_, T>) -> Result<Array1<T>> {
+    let n = square(&a, "symmetric_eigenvalues");
+    check_lower_finite(&a, "symmetric_eigenvalues: a")?;
+    let mut w = Array1::<T>::zeros(n);
+    if n > 0 {
+        evd(a, &mut w, None, "symmetric_eigenvalues")?;
+    }
+    Ok(w)
+}
+
+#[track_caller]
+fn square<T>(a: &ArrayView2<'_, T>, what: &str) -> usize {
+    let (m, n) = a.dim();
+    assert!(m == n, "{what}: matrix must be square, got {m}×{n}");
+    n
+}
+
+fn check_lower_finite<T: Real>(a: &ArrayView2<'_, T>, what: &'static str) -> Result<()> {
+    for (col, column) in a.columns().into_iter().enumerate() {
+        for (row, &x) in column.iter().enumerate().skip(col) {
+            if !x.finite() {
+                return Err(Error::NonFinite { what, row, col, value: x.to_f64() });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn evd<T: Real>(
+    a: ArrayView2<'_, T>,
+    w: &mut Array1<T>,
+    vecs: Option<&mut Array2<T>>,
+    what: &'static str,
+) -> Result<()> {
+    let n = a.nrows();
+    let par = par();
+    let compute = if vecs.is_some() { ComputeEigenvectors::Yes } else { ComputeEigenvectors::No };
+    let req = faer::linalg::evd::self_adjoint_evd_scratch::<T>(n, compute, par, Default::default());
+    let mut buf = MemBuffer::new(req);
+    faer::linalg::evd::self_adjoint_evd(
+        mat_ref(a),
+        col_mut(w.view_mut()).as_diagonal_mut(),
+        vecs.map(|v| mat_mut(v.view_mut())),
+        par,
+        MemStack::new(&mut buf),
+        Default::default(),
+    )
+    .map_err(|_| Error::NoConvergence { what, rows: n, cols: n })
+}
