@@ -94,3 +94,31 @@ impl SplitMix64 {
         (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::SplitMix64;
+
+    #[test]
+    fn splitmix_reference_values() {
+        // First outputs for seed 0 from the reference C implementation (Vigna's
+        // splitmix64.c), which the test must match bit for bit.
+        let mut r = SplitMix64::new(0);
+        assert_eq!(r.next_u64(), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(r.next_u64(), 0x6E78_9E6A_A1B9_65F4);
+    }
+
+    #[test]
+    fn gaussian_moments() {
+        // n = 200 000 draws: the sample mean has standard error 1/√n ≈ 0.0022 and the
+        // sample variance ≈ √(2/n) ≈ 0.0032; 5 standard errors are allowed.
+        let mut r = SplitMix64::new(12345);
+        let n = 200_000;
+        let xs: Vec<f64> = (0..n).map(|_| r.gaussian()).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n as f64;
+        assert!(mean.abs() < 5.0 * 0.0023, "mean {mean}");
+        assert!((var - 1.0).abs() < 5.0 * 0.0032, "var {var}");
+        assert!(xs.iter().all(|x| x.is_finite()));
+    }
+}

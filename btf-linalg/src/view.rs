@@ -50,3 +50,40 @@ pub(crate) fn col_mut<'a, T>(mut a: ArrayViewMut1<'a, T>) -> ColMut<'a, T> {
     // SAFETY: as for `mat_mut`, with one dimension.
     unsafe { ColMut::from_raw_parts_mut(ptr, n, rs) }
 }
+
+#[cfg(test)]
+mod tests {
+    use ndarray::{Array2, s};
+
+    use super::*;
+
+    #[test]
+    fn views_agree_elementwise_for_any_strides() {
+        let a = Array2::from_shape_fn((5, 7), |(i, j)| (10 * i + j) as f64);
+        let views = [
+            a.view(),
+            a.t(),
+            a.slice(s![1..;2, ..;3]),
+            a.slice(s![..;-1, 2..;-2]),
+            a.slice(s![2..2, ..]),
+        ];
+        for v in views {
+            let f = mat_ref(v);
+            assert_eq!((f.nrows(), f.ncols()), v.dim());
+            for ((i, j), &x) in v.indexed_iter() {
+                assert_eq!(f[(i, j)], x);
+            }
+        }
+        let mut b = Array2::<f32>::zeros((4, 6));
+        {
+            let mut f = mat_mut(b.slice_mut(s![..;-1, 1..;2]));
+            f[(0, 0)] = 1.0; // b[3, 1]
+            f[(3, 2)] = 2.0; // b[0, 5]
+        }
+        assert_eq!((b[(3, 1)], b[(0, 5)]), (1.0, 2.0));
+        assert_eq!(b.iter().filter(|&&x| x != 0.0).count(), 2);
+        let mut c = ndarray::Array1::<f64>::zeros(6);
+        col_mut(c.slice_mut(s![..;-2]))[1] = 3.0; // c[3]
+        assert_eq!(c[3], 3.0);
+    }
+}
