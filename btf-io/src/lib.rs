@@ -24,6 +24,7 @@ mod atomic;
 mod btf;
 mod direction;
 mod error;
+mod exr;
 mod progress;
 mod sampling;
 mod source;
@@ -32,6 +33,10 @@ pub use atomic::{write_atomic, write_atomic_with};
 pub use btf::{Btf, Limits, Metadata};
 pub use direction::Direction;
 pub use error::{Error, Result};
+pub use exr::{
+    ExrOptions, ExrPixel, PlanarImage, read_exr_image, read_texture_exr, write_abrdf_exr, write_exr_image,
+    write_texture_exr,
+};
 pub use progress::{Flow, NoProgress, Progress};
 pub use sampling::Sampling;
 pub use source::MaterialSource;
