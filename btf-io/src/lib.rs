@@ -21,22 +21,34 @@
 //! ```
 
 mod atomic;
+mod bdi;
 mod btf;
+mod dfmf;
 mod direction;
 mod error;
 mod exr;
+mod fmf;
+mod format;
+mod header;
+mod planes;
 mod progress;
 mod sampling;
 mod source;
 
 pub use atomic::{write_atomic, write_atomic_with};
 pub use btf::{Btf, Limits, Metadata};
+pub use dfmf::{ChannelFactors, DfmfFactors, write_dfmf_factors};
 pub use direction::Direction;
 pub use error::{Error, Result};
 pub use exr::{
     ExrOptions, ExrPixel, PlanarImage, read_exr_image, read_texture_exr, write_abrdf_exr, write_exr_image,
     write_texture_exr,
 };
+pub use format::{
+    Crop, FileInfo, FileSource, Format, ReadOptions, WriteOptions, color_model_name, detect,
+    inspect, parse_header_bytes, read, read_bytes, read_with, write, write_with,
+};
+pub use header::Signature;
 pub use progress::{Flow, NoProgress, Progress};
 pub use sampling::Sampling;
 pub use source::MaterialSource;
