@@ -30,6 +30,7 @@ mod exr;
 mod fmf;
 mod format;
 mod header;
+mod manifest;
 mod planes;
 mod progress;
 mod sampling;
@@ -41,14 +42,19 @@ pub use dfmf::{ChannelFactors, DfmfFactors, write_dfmf_factors};
 pub use direction::Direction;
 pub use error::{Error, Result};
 pub use exr::{
-    ExrOptions, ExrPixel, PlanarImage, read_exr_image, read_texture_exr, write_abrdf_exr, write_exr_image,
-    write_texture_exr,
+    ExrOptions, ExrPixel, PlanarImage, read_exr_image, read_texture_exr, write_abrdf_exr,
+    write_exr_image, write_texture_exr,
 };
 pub use format::{
     Crop, FileInfo, FileSource, Format, ReadOptions, WriteOptions, color_model_name, detect,
     inspect, parse_header_bytes, read, read_bytes, read_with, write, write_with,
 };
 pub use header::Signature;
+pub use manifest::{
+    EXR_DIR_FORMAT, EXR_DIR_VERSION, ExrDirOptions, MANIFEST_FILE, Manifest, ManifestEntry,
+    MeasuredImage, MeasuredSet, Product, WriterInfo, read_exr_dir, read_exr_dir_btf, read_manifest,
+    write_exr_dir, write_exr_dir_with,
+};
 pub use progress::{Flow, NoProgress, Progress};
 pub use sampling::Sampling;
 pub use source::MaterialSource;
