@@ -1,0 +1,2 @@
+//! Algorithm 1 bench (placeholder).
+fn main() {}

@@ -1,0 +1,128 @@
+//! The strategy trait, budgets, and choosing a strategy by name.
+
+use btf_io::Progress;
+use btf_model::LinearModel;
+use serde::{Deserialize, Serialize};
+
+use crate::alg1::{Alg1, Alg1Method};
+use crate::greedy::Greedy;
+use crate::pmap::ParabolicMap;
+use crate::product::Product;
+use crate::random::RandomSampling;
+use crate::{Error, PairRows, Result, SampleSet};
+
+/// How much a strategy may measure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Budget {
+    /// Number of direction pairs `ns` (ignored by `pmapN`, which has its own count; a
+    /// product strategy uses it only when `lights`/`views` are not given).
+    pub pairs: usize,
+    /// Number of distinct lights for product samplings (dome shots).
+    pub lights: Option<usize>,
+    /// Number of distinct cameras for product samplings.
+    pub views: Option<usize>,
+}
+
+impl Budget {
+    /// A budget of `pairs` direction pairs.
+    pub fn pairs(pairs: usize) -> Self {
+        Budget { pairs, lights: None, views: None }
+    }
+
+    /// A product budget of `lights × views` pairs.
+    pub fn product(lights: usize, views: usize) -> Self {
+        Budget { pairs: lights * views, lights: Some(lights), views: Some(views) }
+    }
+
+    /// Checks that `pairs` direction pairs can make `(I_{p²}⊗M)U` of full column rank
+    /// (`pairs·p² ≥ k`) and that the sampling has that many pairs.
+    ///
+    /// # Errors
+    /// [`Error::Infeasible`] naming the numbers.
+    pub fn check_pairs(pairs: usize, rows: &PairRows) -> Result<()> {
+        let (k, t, n) = (rows.components(), rows.texels(), rows.pairs());
+        let needed = k.div_ceil(t);
+        if pairs < needed {
+            return Err(Error::Infeasible(format!(
+                "{pairs} pairs give {} rows for a basis of k = {k} vectors ({t} texels per pair): at least {needed} pairs are needed",
+                pairs * t
+            )));
+        }
+        if pairs > n {
+            return Err(Error::Infeasible(format!(
+                "{pairs} pairs asked for, but the {}×{} sampling has only {n}",
+                rows.light_count(),
+                rows.view_count()
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// A way of choosing which direction pairs to measure. Object-safe: the CLI holds a
+/// `Box<dyn MeasurementStrategy>` chosen with [`strategy_by_name`].
+pub trait MeasurementStrategy: Send + Sync {
+    /// The strategy's name as [`strategy_by_name`] knows it (`alg1`, `pmap7`, …).
+    fn name(&self) -> &str;
+
+    /// Chooses a sample set for `model` within `budget`. The same seed gives the same set.
+    /// Long strategies report to `progress` and stop early (with the best set so far)
+    /// when it says so.
+    ///
+    /// # Errors
+    /// [`Error::Infeasible`] when the budget cannot give `(I⊗M)U` full column rank or
+    /// exceeds the sampling; numerical failures.
+    fn select(
+        &self,
+        model: &dyn LinearModel,
+        budget: &Budget,
+        seed: u64,
+        progress: &dyn Progress,
+    ) -> Result<SampleSet>;
+}
+
+/// Tuning of the strategies, all optional; every default is listed here.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct StrategyParams {
+    /// Step limit: Algorithm 1 proposals (default 2000), swap proposals of the product
+    /// optimisation (default 400), refinement swaps of greedy (default 200).
+    pub steps: Option<usize>,
+    /// Stop after this many proposals in a row are rejected (default: no such rule for
+    /// Algorithm 1 and the product optimisation; 50 for greedy's refinement).
+    pub patience: Option<usize>,
+}
+
+/// The names [`strategy_by_name`] knows (`pmapN` for any grid `N`; `pmap7` listed).
+pub const STRATEGY_NAMES: [&str; 6] =
+    ["alg1", "alg1-naive", "pmap7", "product", "greedy", "random"];
+
+/// A strategy by name: `alg1` (fast Algorithm 1), `alg1-naive` (SVD every step), `pmapN`
+/// (`N×N` parabolic grid, `pmap7` the paper's), `product` (dome-aware light × camera
+/// subsets), `greedy` (greedy growth + refinement), `random`.
+///
+/// # Errors
+/// [`Error::Parameter`] for an unknown name or a grid size outside `1..=64`.
+pub fn strategy_by_name(
+    name: &str,
+    params: &StrategyParams,
+) -> Result<Box<dyn MeasurementStrategy>> {
+    Ok(match name {
+        "alg1" => Box::new(Alg1::new(Alg1Method::Fast, params)),
+        "alg1-naive" => Box::new(Alg1::new(Alg1Method::Naive, params)),
+        "product" => Box::new(Product::new(params)),
+        "greedy" => Box::new(Greedy::new(params)),
+        "random" => Box::new(RandomSampling),
+        _ => {
+            let grid = name.strip_prefix("pmap").and_then(|g| g.parse::<usize>().ok());
+            match grid {
+                Some(g) if (1..=64).contains(&g) => Box::new(ParabolicMap::new(g)),
+                _ => {
+                    return Err(Error::Parameter(format!(
+                        "unknown strategy {name:?}; known: {} (pmapN for any grid N in 1..=64)",
+                        STRATEGY_NAMES.join(", ")
+                    )));
+                }
+            }
+        }
+    })
+}
