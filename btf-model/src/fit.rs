@@ -1,0 +1,327 @@
+//! Fitters: data matrix → [`EigenSpace`] of its `k` leading left singular vectors.
+//!
+//! Three methods behind one [`Fitter`] value (parameters and the fitted model are
+//! separate types, as linfa's `Params → Model`):
+//! - [`EmPcaParams`]: EM-PCA (Roweis 1998), the paper's per-material method;
+//! - [`Fitter::ExactSvd`]: the exact thin SVD, ground truth for small problems;
+//! - [`RandomizedSvdParams`]: the randomized SVD of Halko, Martinsson & Tropp (2011).
+//!
+//! Every fitter clamps `k` to `min(rows, columns)`. All three see the data only through
+//! matrix products (EM-PCA, randomized) or one SVD (exact), never form `DDᵀ`.
+
+use btf_linalg::{matmul, orthonormalize, symmetric_eigen, thin_svd, truncated_svd_randomized};
+use ndarray::{Array1, Array2, ArrayView2, ShapeBuilder, Zip, s};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use serde::{Deserialize, Serialize};
+
+use crate::eigen::to_column_major;
+use crate::{EigenSpace, Error, Result};
+
+/// EM-PCA (Roweis 1998, the zero-noise limit): starting from a seeded Gaussian `U`
+/// (orthonormalised), alternate
+///
+/// ```text
+/// E-step  C = (UᵀU)⁻¹ Uᵀ D        (k×m)
+/// M-step  U = D Cᵀ (CCᵀ)⁻¹        (n×k)
+/// ```
+///
+/// with the `k×k` inverses in f64 (symmetric eigendecomposition, eigenvalues below the
+/// rounding level dropped, so rank-deficient data do not break it), then orthonormalise
+/// `U` and take the SVD of the small `QᵀD` for the basis and the singular values.
+///
+/// **Stopping rule**: the E-step gives the captured energy `E = tr(CᵀUᵀD) = ‖UUᵀD‖²` for
+/// free; the iteration stops when one step raises it by at most `tolerance` times the
+/// residual energy `‖D‖² − E` (the squared projection error, which is what the fit is judged
+/// by), or after `max_iterations` M-steps.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EmPcaParams {
+    /// Most M-steps (default 50).
+    pub max_iterations: usize,
+    /// Relative decrease of the residual energy below which the iteration stops
+    /// (default `1e-3`: the squared projection error moves by less than 0.1 % per step).
+    pub tolerance: f64,
+}
+
+impl Default for EmPcaParams {
+    fn default() -> Self {
+        EmPcaParams { max_iterations: 50, tolerance: 1e-3 }
+    }
+}
+
+/// How an EM-PCA run ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EmPcaReport {
+    /// M-steps done.
+    pub iterations: usize,
+    /// Whether the stopping rule fired (otherwise `max_iterations` was reached).
+    pub converged: bool,
+    /// The relative projection error `√((‖D‖² − E)/‖D‖²)` of the final basis.
+    pub projection_error: f64,
+}
+
+impl EmPcaParams {
+    /// Checks the parameters once.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for a negative or non-finite tolerance.
+    pub fn check(&self) -> Result<()> {
+        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
+            return Err(Error::InvalidParameter {
+                what: "EM-PCA",
+                reason: format!("tolerance must be finite and >= 0, got {}", self.tolerance),
+            });
+        }
+        Ok(())
+    }
+
+    /// Fits `k` components of `data` (`n×m`), starting from the Gaussian drawn with `seed`.
+    ///
+    /// # Errors
+    /// As [`Fitter::fit`].
+    pub fn fit(&self, data: ArrayView2<'_, f32>, k: usize, seed: u64) -> Result<EigenSpace> {
+        Ok(self.fit_with_report(data, k, seed)?.0)
+    }
+
+    /// [`EmPcaParams::fit`] that also says how the iteration ended.
+    ///
+    /// # Errors
+    /// As [`Fitter::fit`].
+    pub fn fit_with_report(
+        &self,
+        data: ArrayView2<'_, f32>,
+        k: usize,
+        seed: u64,
+    ) -> Result<(EigenSpace, EmPcaReport)> {
+        self.check()?;
+        let k = clamp_k("EM-PCA", data, k)?;
+        let (n, m) = data.dim();
+        let total: f64 = data.iter().map(|&x| f64::from(x).powi(2)).sum();
+        if !total.is_finite() {
+            return Err(Error::InvalidParameter {
+                what: "EM-PCA",
+                reason: "data hold NaN or infinity".into(),
+            });
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let start = Array2::<f32>::from_shape_simple_fn((n, k).f(), || rng.sample(StandardNormal));
+        let mut u = orthonormalize(start.view());
+        let mut previous: Option<f64> = None;
+        let (mut iterations, mut converged) = (0, false);
+        loop {
+            // E-step.
+            let p = matmul(u.t(), data).mapv(f64::from);
+            let g = matmul(u.t(), u.view()).mapv(f64::from);
+            let c = matmul(spd_pinv(g, f64::from(f32::EPSILON) * k as f64)?.view(), p.view());
+            let energy = Zip::from(&c).and(&p).fold(0.0f64, |acc, &a, &b| acc + a * b);
+            if let Some(prev) = previous
+                && energy - prev <= self.tolerance * (total - energy).max(0.0)
+            {
+                converged = true;
+                break;
+            }
+            if iterations == self.max_iterations {
+                break;
+            }
+            previous = Some(energy);
+            // M-step.
+            let h = matmul(c.view(), c.t());
+            let hinv = spd_pinv(h, f64::EPSILON * k as f64)?.mapv(|x| x as f32);
+            let c32 = c.mapv(|x| x as f32);
+            let z = matmul(data, c32.t());
+            u = matmul(z.view(), hinv.view());
+            iterations += 1;
+        }
+        log::debug!("EM-PCA {n}×{m} → {k}: {iterations} iterations, converged {converged}");
+        let space = rayleigh_ritz(data, u.view(), m as u64)?;
+        let captured = space.energy();
+        let projection_error =
+            if total > 0.0 { ((total - captured).max(0.0) / total).sqrt() } else { 0.0 };
+        Ok((space, EmPcaReport { iterations, converged, projection_error }))
+    }
+}
+
+/// The randomized SVD (Halko, Martinsson & Tropp 2011, algorithms 4.4 + 5.1) from
+/// `btf-linalg`: a Gaussian sketch of `k + oversample` columns, `power_iterations`
+/// re-orthonormalised power steps, an SVD of the small projected matrix.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RandomizedSvdParams {
+    /// Extra sketch columns beyond `k` (default 10).
+    pub oversample: usize,
+    /// Power iterations `(AAᵀ)^q` (default 2; each costs two passes over the data).
+    pub power_iterations: usize,
+}
+
+impl Default for RandomizedSvdParams {
+    fn default() -> Self {
+        RandomizedSvdParams { oversample: 10, power_iterations: 2 }
+    }
+}
+
+impl RandomizedSvdParams {
+    /// Fits `k` components of `data` with the sketch drawn from `seed`.
+    ///
+    /// # Errors
+    /// As [`Fitter::fit`].
+    pub fn fit(&self, data: ArrayView2<'_, f32>, k: usize, seed: u64) -> Result<EigenSpace> {
+        let k = clamp_k("randomized SVD", data, k)?;
+        let svd = truncated_svd_randomized(data, k, self.oversample, self.power_iterations, seed)?;
+        EigenSpace::new(svd.u, svd.s, data.ncols() as u64, None)
+    }
+}
+
+/// The fitting method and its parameters. Serialised (in model files) as
+/// `{"method": "randomized_svd", "oversample": 10, "power_iterations": 2}` and so on.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "method", rename_all = "snake_case")]
+pub enum Fitter {
+    /// EM-PCA (the paper's method).
+    EmPca(EmPcaParams),
+    /// The exact thin SVD, truncated (ground truth; needs an `n×min(n,m)` buffer).
+    ExactSvd,
+    /// The randomized SVD.
+    RandomizedSvd(RandomizedSvdParams),
+}
+
+impl Default for Fitter {
+    /// The randomized SVD with its defaults: at 4096×1764 → 200 it was as accurate as
+    /// EM-PCA and several times faster (ARCHITECTURE.md, btf-model).
+    fn default() -> Self {
+        Fitter::RandomizedSvd(RandomizedSvdParams::default())
+    }
+}
+
+impl Fitter {
+    /// The short names the CLI uses: `em-pca`, `exact`, `randomized`.
+    pub const NAMES: [&'static str; 3] = ["em-pca", "exact", "randomized"];
+
+    /// A fitter with default parameters by its short name.
+    pub fn by_name(name: &str) -> Option<Fitter> {
+        match name {
+            "em-pca" | "empca" => Some(Fitter::EmPca(EmPcaParams::default())),
+            "exact" => Some(Fitter::ExactSvd),
+            "randomized" => Some(Fitter::RandomizedSvd(RandomizedSvdParams::default())),
+            _ => None,
+        }
+    }
+
+    /// The short name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Fitter::EmPca(_) => "em-pca",
+            Fitter::ExactSvd => "exact",
+            Fitter::RandomizedSvd(_) => "randomized",
+        }
+    }
+
+    /// Checks the parameters once.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for invalid parameters.
+    pub fn check(&self) -> Result<()> {
+        match self {
+            Fitter::EmPca(p) => p.check(),
+            Fitter::ExactSvd | Fitter::RandomizedSvd(_) => Ok(()),
+        }
+    }
+
+    /// The `k` (clamped to `min(n, m)`) leading left singular vectors and singular values
+    /// of `data` (`n×m`, any layout; column-major is fastest), no mean subtracted. `seed`
+    /// drives the random start (EM-PCA) or sketch (randomized); the exact SVD ignores it.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for `k == 0`, empty data or invalid parameters,
+    /// [`Error::Linalg`] for non-finite data or a decomposition that did not converge.
+    pub fn fit(&self, data: ArrayView2<'_, f32>, k: usize, seed: u64) -> Result<EigenSpace> {
+        match self {
+            Fitter::EmPca(p) => p.fit(data, k, seed),
+            Fitter::ExactSvd => {
+                let k = clamp_k("exact SVD", data, k)?;
+                let svd = thin_svd(data)?;
+                let mut space = EigenSpace::new(svd.u, svd.s, data.ncols() as u64, None)?;
+                space.truncate(k);
+                Ok(space)
+            }
+            Fitter::RandomizedSvd(p) => p.fit(data, k, seed),
+        }
+    }
+
+    /// As [`Fitter::fit`], on the centred data `D − μ1ᵀ` (a centred copy is made); the
+    /// result carries `μ` (Hall et al.'s mean handling; optional, method.md §3).
+    ///
+    /// # Errors
+    /// As [`Fitter::fit`].
+    pub fn fit_centered(
+        &self,
+        data: ArrayView2<'_, f32>,
+        k: usize,
+        seed: u64,
+    ) -> Result<EigenSpace> {
+        let m = data.ncols().max(1) as f64;
+        let mut mean64 = Array1::<f64>::zeros(data.nrows());
+        for col in data.columns() {
+            Zip::from(&mut mean64).and(&col).for_each(|a, &x| *a += f64::from(x));
+        }
+        let mean = mean64.mapv(|x| (x / m) as f32);
+        let mut centred = to_column_major(data);
+        for mut col in centred.columns_mut() {
+            col -= &mean;
+        }
+        let mut space = self.fit(centred.view(), k, seed)?;
+        space.mean = Some(mean);
+        Ok(space)
+    }
+}
+
+fn clamp_k(what: &'static str, data: ArrayView2<'_, f32>, k: usize) -> Result<usize> {
+    let r = data.nrows().min(data.ncols());
+    if k == 0 || r == 0 {
+        return Err(Error::InvalidParameter {
+            what,
+            reason: format!(
+                "need k >= 1 and non-empty data, got k = {k} for {}×{}",
+                data.nrows(),
+                data.ncols()
+            ),
+        });
+    }
+    if k > r {
+        log::debug!(
+            "{what}: k = {k} clamped to {r} for a {}×{} matrix",
+            data.nrows(),
+            data.ncols()
+        );
+    }
+    Ok(k.min(r))
+}
+
+/// Pseudo-inverse of a symmetric positive semi-definite matrix through its
+/// eigendecomposition; eigenvalues at or below `rel · λmax` count as zero.
+fn spd_pinv(a: Array2<f64>, rel: f64) -> Result<Array2<f64>> {
+    let (w, v) = symmetric_eigen(a.view())?;
+    let wmax = w.iter().fold(0.0f64, |acc, &x| acc.max(x));
+    let cutoff = rel * wmax;
+    let mut vs = v.clone();
+    for (mut col, &lambda) in vs.columns_mut().into_iter().zip(&w) {
+        let inv = if lambda > cutoff { 1.0 / lambda } else { 0.0 };
+        col.mapv_inplace(|x| x * inv);
+    }
+    Ok(matmul(vs.view(), v.t()))
+}
+
+/// Orthonormalises `u` and rotates it to the singular vectors of `QᵀD`: the basis and
+/// singular values of `D` restricted to `span(u)`.
+pub(crate) fn rayleigh_ritz(
+    data: ArrayView2<'_, f32>,
+    u: ArrayView2<'_, f32>,
+    samples: u64,
+) -> Result<EigenSpace> {
+    let q = orthonormalize(u);
+    let b = matmul(q.t(), data).mapv(f64::from);
+    let svd = thin_svd(b.view())?;
+    let k = q.ncols().min(svd.s.len());
+    let w = svd.u.slice(s![.., ..k]).mapv(|x| x as f32);
+    let basis = matmul(q.view(), w.view());
+    EigenSpace::new(basis, svd.s.slice(s![..k]).mapv(|x| x as f32), samples, None)
+}

@@ -1,0 +1,5 @@
+//! API tests of `btf-model` (one test binary).
+
+mod common;
+mod fitters;
+mod merging;
