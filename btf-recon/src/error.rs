@@ -1,0 +1,145 @@
+//! The crate's error type.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong while reconstructing or evaluating a BTF.
+///
+/// Shape mismatches inside the crate's own buffers are programmer errors (panics); this
+/// enum covers what depends on the caller's data: a sample set the model cannot invert,
+/// a measurement that does not fit the model, files that do not match.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// `MU` does not have full column rank, so `(MU)⁺ B̃` does not determine the
+    /// coefficients. Every measured pair contributes `texels_per_pair` rows (p² for an
+    /// ABTF), so at least `pairs_needed = ⌈k / p²⌉` well-placed pairs are needed.
+    #[error(
+        "the sample set cannot be inverted: MU is {rows}×{components} with numerical rank {rank} \
+         (cutoff σ ≤ {rcond:e}·σmax); {pairs} pairs × {texels_per_pair} texel(s) per pair give {rows} rows \
+         for {components} basis vectors, so at least {pairs_needed} pairs are needed{hint} \
+         (or use ridge regularisation)"
+    )]
+    RankDeficient {
+        /// Numerical rank of `MU`.
+        rank: usize,
+        /// Basis vectors `k`.
+        components: usize,
+        /// Rows of `MU` (`pairs · texels_per_pair`).
+        rows: usize,
+        /// Measured (light, view) pairs.
+        pairs: usize,
+        /// Rows each pair contributes: 1 (ABRDF) or p² (ABTF).
+        texels_per_pair: usize,
+        /// `⌈k / texels_per_pair⌉`.
+        pairs_needed: usize,
+        /// The relative cutoff used.
+        rcond: f64,
+        /// Either empty or ", and these are badly placed (enough rows, too little rank)".
+        hint: &'static str,
+    },
+    /// A (light, view) index outside the model's samplings.
+    #[error("pair ({light}, {view}) is outside the {lights}×{views} light×view sampling")]
+    PairOutOfRange {
+        /// Light index.
+        light: usize,
+        /// View index.
+        view: usize,
+        /// Lights of the sampling.
+        lights: usize,
+        /// Views of the sampling.
+        views: usize,
+    },
+    /// The same (light, view) pair appears twice.
+    #[error("pair ({light}, {view}) appears twice in the {what}")]
+    DuplicatePair {
+        /// Light index.
+        light: usize,
+        /// View index.
+        view: usize,
+        /// Where: "sample set" or "measurement".
+        what: &'static str,
+    },
+    /// A pair of the sample set has no measured image.
+    #[error("pair ({light}, {view}) of the sample set was not measured")]
+    MissingPair {
+        /// Light index.
+        light: usize,
+        /// View index.
+        view: usize,
+    },
+    /// A measured image's direction is not within the tolerance of any direction of the
+    /// model's sampling.
+    #[error(
+        "{}: its {which} direction (θ {theta_deg:.2}°, φ {phi_deg:.2}°) is {angle_deg:.2}° from the nearest \
+         {which} direction of the model's sampling ({nearest}), more than the tolerance of {tolerance_deg:.2}°",
+        image.display()
+    )]
+    UnmatchedDirection {
+        /// The image (file name or label).
+        image: PathBuf,
+        /// "light" or "view".
+        which: &'static str,
+        /// Inclination of the image's direction, degrees.
+        theta_deg: f64,
+        /// Azimuth of the image's direction, degrees.
+        phi_deg: f64,
+        /// Index of the nearest sampling direction.
+        nearest: usize,
+        /// Angle to it, degrees.
+        angle_deg: f64,
+        /// The tolerance, degrees.
+        tolerance_deg: f64,
+    },
+    /// Two images were matched to the same (light, view) pair.
+    #[error("{} and {} both match pair ({light}, {view})", first.display(), second.display())]
+    AmbiguousImages {
+        /// The first image.
+        first: PathBuf,
+        /// The second image.
+        second: PathBuf,
+        /// Light index.
+        light: usize,
+        /// View index.
+        view: usize,
+    },
+    /// The texture is smaller than one patch.
+    #[error("a {width}×{height} texture holds no {patch}×{patch} patch")]
+    TextureTooSmall {
+        /// Texels per row.
+        width: usize,
+        /// Rows.
+        height: usize,
+        /// Patch edge.
+        patch: usize,
+    },
+    /// Data that do not fit together (samplings, channels, sizes), with what differs.
+    #[error("{0}")]
+    Mismatch(String),
+    /// A parameter outside its valid range, with the offending value.
+    #[error("invalid parameter: {0}")]
+    InvalidParameter(String),
+    /// The caller's progress sink asked to stop.
+    #[error("cancelled")]
+    Cancelled,
+    /// Writing an image failed.
+    #[error("{}: {source}", path.display())]
+    Image {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: image::ImageError,
+    },
+    /// From the model crate.
+    #[error(transparent)]
+    Model(#[from] btf_model::Error),
+    /// From the I/O crate.
+    #[error(transparent)]
+    Io(#[from] btf_io::Error),
+    /// From the linear-algebra crate.
+    #[error(transparent)]
+    Linalg(#[from] btf_linalg::Error),
+}
+
+/// `Result` with this crate's [`Error`].
+pub type Result<T> = std::result::Result<T, Error>;

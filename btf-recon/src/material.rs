@@ -1,0 +1,266 @@
+//! A whole material: colour model 11, one model per channel, back to linear RGB.
+
+use std::time::Instant;
+
+use btf_color::ModelChannel;
+use btf_io::{Btf, Limits, NoProgress, Progress};
+use btf_model::LinearModel;
+use serde::Serialize;
+
+use crate::cv::CvReport;
+use crate::measurement::{Measurement, Noise};
+use crate::metrics::{self, ChannelErrors};
+use crate::patches::{DEFAULT_BATCH_BYTES, PatchGrid};
+use crate::reconstructor::{Reconstructor, SolveInfo, Solver, project_into};
+use crate::{Error, Result};
+
+/// A cluster's three channel models in colour-model-11 order (`log_y`, `u_over_y`,
+/// `v_over_y`). The channels may use different kinds or sizes of model.
+pub type ChannelModels<'a> = [&'a dyn LinearModel; 3];
+
+/// Parameters of a material reconstruction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReconParams {
+    /// How coefficients are solved. Default: the paper's pseudo-inverse.
+    pub solver: Solver,
+    /// Memory of one batch of patch buffers. Default [`DEFAULT_BATCH_BYTES`] (64 MiB).
+    pub batch_bytes: usize,
+}
+
+impl Default for ReconParams {
+    fn default() -> Self {
+        ReconParams { solver: Solver::default(), batch_bytes: DEFAULT_BATCH_BYTES }
+    }
+}
+
+/// What was done for one channel.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChannelReport {
+    /// `log_y`, `u_over_y` or `v_over_y`.
+    pub channel: &'static str,
+    /// The factorisation.
+    pub solve: SolveInfo,
+    /// The cross-validation curve, for [`Solver::RidgeCv`].
+    pub cross_validation: Option<CvReport>,
+}
+
+fn check_models(
+    models: &ChannelModels<'_>,
+    lights: &btf_io::Sampling,
+    views: &btf_io::Sampling,
+) -> Result<()> {
+    for (c, model) in models.iter().enumerate() {
+        let want = ModelChannel::ALL[c];
+        if model.channel() != want {
+            return Err(Error::Mismatch(format!(
+                "model {c} describes {}, expected {}",
+                model.channel().name(),
+                want.name()
+            )));
+        }
+        // Directions are compared to 1e-6 rad: samplings written to files in f32 survive.
+        if !model.lights().same_directions(lights, 1e-6)
+            || !model.views().same_directions(views, 1e-6)
+        {
+            return Err(Error::Mismatch(format!(
+                "the {} model is defined on {}×{} directions ({} / {}), the data on {}×{} ({} / {})",
+                want.name(),
+                model.lights().len(),
+                model.views().len(),
+                model.lights().name(),
+                model.views().name(),
+                lights.len(),
+                views.len(),
+                lights.name(),
+                views.name()
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn model11_names() -> Vec<String> {
+    ModelChannel::ALL.iter().map(|c| c.name().to_string()).collect()
+}
+
+/// Reconstructs a material in colour model 11 from a sparse measurement (linear RGB, or
+/// already colour model 11): per channel its model's [`Reconstructor`] (built with
+/// `params.solver`) and the blended patch reconstruction. The result's channels are
+/// `log_y`, `u_over_y`, `v_over_y`.
+///
+/// # Errors
+/// [`Error::Mismatch`] if models and measurement disagree (channels, samplings); the
+/// reconstructor's errors (rank, sample set, texture size); [`Error::Cancelled`].
+pub fn reconstruct_model11(
+    models: &ChannelModels<'_>,
+    measurement: &Measurement,
+    params: &ReconParams,
+    progress: &dyn Progress,
+) -> Result<(Btf, Vec<ChannelReport>)> {
+    check_models(models, measurement.lights(), measurement.views())?;
+    let encoded;
+    let meas = if measurement.is_model11() {
+        measurement
+    } else {
+        let mut m = measurement.clone();
+        m.encode_model11()?;
+        encoded = m;
+        &encoded
+    };
+    let (w, h) = (meas.width(), meas.height());
+    let mut out = Btf::zeros(
+        w,
+        h,
+        model11_names(),
+        meas.lights().clone(),
+        meas.views().clone(),
+        &Limits::default(),
+    )?;
+    let plane = out.texels() * out.pairs();
+    let grids: Vec<PatchGrid> =
+        models.iter().map(|m| PatchGrid::new(w, h, m.kind().patch())).collect::<Result<_>>()?;
+    progress.begin("reconstruct", grids.iter().map(|g| g.positions() as u64).sum());
+    let mut reports = Vec::with_capacity(3);
+    for (c, model) in models.iter().enumerate() {
+        let (rec, cv) = Reconstructor::with_solver(
+            *model,
+            meas.pairs(),
+            &params.solver,
+            Some((meas.channel(c), w, h)),
+        )?;
+        let slot = &mut out.data_mut()[c * plane..(c + 1) * plane];
+        rec.reconstruct_into(meas.channel_slice(c), grids[c], slot, params.batch_bytes, progress)?;
+        reports.push(ChannelReport {
+            channel: ModelChannel::ALL[c].name(),
+            solve: rec.info().clone(),
+            cross_validation: cv,
+        });
+    }
+    progress.finish();
+    Ok((out, reports))
+}
+
+/// [`reconstruct_model11`] followed by the exact colour-model-11 inverse: the
+/// reconstructed material in linear RGB.
+///
+/// # Errors
+/// As [`reconstruct_model11`].
+pub fn reconstruct_material(
+    models: &ChannelModels<'_>,
+    measurement: &Measurement,
+    params: &ReconParams,
+    progress: &dyn Progress,
+) -> Result<(Btf, Vec<ChannelReport>)> {
+    let (mut btf, reports) = reconstruct_model11(models, measurement, params, progress)?;
+    btf.decode_model11()?;
+    Ok((btf, reports))
+}
+
+/// The projection `U(UᵀB)` of a fully measured material (colour model 11) onto the
+/// models, on the same patch layout and blending as reconstruction: the error lower
+/// bound. The result is in colour model 11.
+///
+/// # Errors
+/// [`Error::Mismatch`] unless `full` is colour model 11 on the models' samplings.
+pub fn project_model11(
+    models: &ChannelModels<'_>,
+    full: &Btf,
+    batch_bytes: usize,
+    progress: &dyn Progress,
+) -> Result<Btf> {
+    if !full.is_model11() {
+        return Err(Error::Mismatch(format!(
+            "projection needs colour model 11, the BTF has {:?}",
+            full.channel_names()
+        )));
+    }
+    check_models(models, full.lights(), full.views())?;
+    let mut out = full.clone();
+    let plane = full.texels() * full.pairs();
+    for (c, model) in models.iter().enumerate() {
+        let grid = PatchGrid::new(full.width(), full.height(), model.kind().patch())?;
+        let src = &full.data()[c * plane..(c + 1) * plane];
+        project_into(
+            *model,
+            src,
+            grid,
+            &mut out.data_mut()[c * plane..(c + 1) * plane],
+            batch_bytes,
+            progress,
+        )?;
+    }
+    Ok(out)
+}
+
+/// The result of [`evaluate`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Evaluation {
+    /// Relative Frobenius error of the projection `U(UᵀB)` per channel (lower bound).
+    pub projection_error: ChannelErrors,
+    /// Relative Frobenius error of the reconstruction from the sparse measurement.
+    pub reconstruction_error: ChannelErrors,
+    /// PSNR (dB) of the reconstruction in linear RGB, peak = the reference's maximum.
+    pub psnr_rgb: f64,
+    /// Wall time of the reconstruction (colour transform, factorisations, patch
+    /// products, inverse colour transform), without simulation, projection and errors.
+    pub seconds: f64,
+    /// Per channel: rank, condition, λ.
+    pub channels: Vec<ChannelReport>,
+}
+
+/// Simulates a sparse measurement of a fully measured material at `pairs` (optionally
+/// noisy), reconstructs it, and compares against the full data: projection and
+/// reconstruction errors per channel (colour model 11), RGB PSNR. Returns the
+/// reconstruction (linear RGB) too. `full` may be linear RGB or colour model 11.
+///
+/// # Errors
+/// As [`reconstruct_model11`], [`project_model11`], [`Measurement::simulate`].
+pub fn evaluate(
+    models: &ChannelModels<'_>,
+    full: &Btf,
+    pairs: &[(usize, usize)],
+    noise: Option<&Noise>,
+    params: &ReconParams,
+    progress: &dyn Progress,
+) -> Result<(Evaluation, Btf)> {
+    let (rgb, model11) = if full.is_model11() {
+        let mut rgb = full.clone();
+        rgb.decode_model11()?;
+        (rgb, full.clone())
+    } else {
+        let mut m = full.clone();
+        m.encode_model11()?;
+        (full.clone(), m)
+    };
+    let measurement = Measurement::simulate(&rgb, pairs, noise)?;
+    let start = Instant::now();
+    let (mut rec, channels) = reconstruct_model11(models, &measurement, params, progress)?;
+    let mut seconds = start.elapsed().as_secs_f64();
+    let rec_error = metrics::channel_errors(&model11, &rec)?;
+    let start = Instant::now();
+    rec.decode_model11()?;
+    seconds += start.elapsed().as_secs_f64();
+    let psnr_rgb = metrics::psnr(&rgb, &rec)?;
+    drop(rgb);
+    // The projection one channel at a time, so only one extra plane is held.
+    let plane = model11.texels() * model11.pairs();
+    let mut buf = vec![0.0f32; plane];
+    let mut proj = [0.0; 3];
+    for (c, model) in models.iter().enumerate() {
+        let grid = PatchGrid::new(model11.width(), model11.height(), model.kind().patch())?;
+        let src = &model11.data()[c * plane..(c + 1) * plane];
+        project_into(*model, src, grid, &mut buf, params.batch_bytes, &NoProgress)?;
+        proj[c] = metrics::relative_error(src, &buf);
+    }
+    let projection_error = ChannelErrors::from_array(proj);
+    Ok((
+        Evaluation {
+            projection_error,
+            reconstruction_error: rec_error,
+            psnr_rgb,
+            seconds,
+            channels,
+        },
+        rec,
+    ))
+}

@@ -1,0 +1,233 @@
+//! Error measures: relative Frobenius error per channel, RGB PSNR, a per-texel error map
+//! and the paper's 20× absolute-difference image.
+
+use std::path::Path;
+
+use btf_io::Btf;
+use ndarray::Array2;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::{Error, Result};
+
+/// One number per colour-model-11 channel (the JSON keys of `btf eval`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ChannelErrors {
+    /// `ln(Y + ε)`: the channel the paper's tables report.
+    pub log_y: f64,
+    /// `U / (Y + ε)`.
+    pub u_over_y: f64,
+    /// `V / (Y + ε)`.
+    pub v_over_y: f64,
+}
+
+impl ChannelErrors {
+    /// From values in channel order.
+    pub fn from_array(v: [f64; 3]) -> Self {
+        ChannelErrors { log_y: v[0], u_over_y: v[1], v_over_y: v[2] }
+    }
+
+    /// In channel order.
+    pub fn to_array(self) -> [f64; 3] {
+        [self.log_y, self.u_over_y, self.v_over_y]
+    }
+}
+
+/// `‖estimate − reference‖_F / ‖reference‖_F`, accumulated in f64 (0 when both are zero,
+/// ∞ when only the reference is).
+///
+/// # Panics
+/// If the lengths differ.
+#[track_caller]
+pub fn relative_error(reference: &[f32], estimate: &[f32]) -> f64 {
+    assert_eq!(reference.len(), estimate.len(), "relative_error: lengths differ");
+    let (num, den) = reference
+        .par_chunks(1 << 16)
+        .zip(estimate.par_chunks(1 << 16))
+        .map(|(r, e)| {
+            r.iter().zip(e).fold((0.0f64, 0.0f64), |(n, d), (&r, &e)| {
+                let (r, e) = (f64::from(r), f64::from(e));
+                (n + (e - r) * (e - r), d + r * r)
+            })
+        })
+        .reduce(|| (0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+    if den > 0.0 {
+        (num / den).sqrt()
+    } else if num == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
+    }
+}
+
+fn check_same(reference: &Btf, estimate: &Btf) -> Result<()> {
+    if reference.width() != estimate.width()
+        || reference.height() != estimate.height()
+        || reference.channel_names() != estimate.channel_names()
+        || reference.pairs() != estimate.pairs()
+    {
+        return Err(Error::Mismatch(format!(
+            "cannot compare a {}×{} BTF of {:?} at {} pairs with a {}×{} one of {:?} at {} pairs",
+            reference.width(),
+            reference.height(),
+            reference.channel_names(),
+            reference.pairs(),
+            estimate.width(),
+            estimate.height(),
+            estimate.channel_names(),
+            estimate.pairs()
+        )));
+    }
+    Ok(())
+}
+
+/// Relative Frobenius error of each colour-model-11 channel (both BTFs in model 11).
+///
+/// # Errors
+/// [`Error::Mismatch`] if the BTFs differ in shape or are not colour model 11.
+pub fn channel_errors(reference: &Btf, estimate: &Btf) -> Result<ChannelErrors> {
+    check_same(reference, estimate)?;
+    if !reference.is_model11() {
+        return Err(Error::Mismatch(format!(
+            "channel errors are taken in colour model 11; the BTF has {:?}",
+            reference.channel_names()
+        )));
+    }
+    let plane = reference.texels() * reference.pairs();
+    let e = |c: usize| {
+        relative_error(
+            &reference.data()[c * plane..(c + 1) * plane],
+            &estimate.data()[c * plane..(c + 1) * plane],
+        )
+    };
+    Ok(ChannelErrors::from_array([e(0), e(1), e(2)]))
+}
+
+/// PSNR in dB over all values of all channels: `10 log10(peak² / MSE)` with `peak` the
+/// reference's largest absolute value (HDR data have no fixed white); ∞ for identical
+/// data.
+///
+/// # Errors
+/// [`Error::Mismatch`] for BTFs of different shapes.
+pub fn psnr(reference: &Btf, estimate: &Btf) -> Result<f64> {
+    check_same(reference, estimate)?;
+    let (r, e) = (reference.data(), estimate.data());
+    let peak = r.par_iter().map(|v| f64::from(v.abs())).reduce(|| 0.0, f64::max);
+    let se: f64 =
+        r.par_iter().zip(e.par_iter()).map(|(&a, &b)| (f64::from(a) - f64::from(b)).powi(2)).sum();
+    let mse = se / r.len() as f64;
+    Ok(if mse == 0.0 { f64::INFINITY } else { 10.0 * (peak * peak / mse).log10() })
+}
+
+/// Per texel, the RMS difference over all pairs and channels: an `H×W` map.
+///
+/// # Errors
+/// [`Error::Mismatch`] for BTFs of different shapes.
+pub fn error_map(reference: &Btf, estimate: &Btf) -> Result<Array2<f32>> {
+    check_same(reference, estimate)?;
+    let (w, h, n, m) =
+        (reference.width(), reference.height(), reference.pairs(), reference.texels());
+    let nc = reference.channel_count();
+    let sums: Vec<f64> = (0..m)
+        .into_par_iter()
+        .map(|t| {
+            (0..nc)
+                .map(|c| {
+                    let o = (c * m + t) * n;
+                    reference.data()[o..o + n]
+                        .iter()
+                        .zip(&estimate.data()[o..o + n])
+                        .map(|(&a, &b)| (f64::from(a) - f64::from(b)).powi(2))
+                        .sum::<f64>()
+                })
+                .sum()
+        })
+        .collect();
+    Ok(Array2::from_shape_fn((h, w), |(y, x)| (sums[y * w + x] / (n * nc) as f64).sqrt() as f32))
+}
+
+/// The paper's difference image: `|estimate − reference|` of the first three channels at
+/// one (light, view) pair, multiplied by `scale` (the paper uses 20), clamped to [0, 1]
+/// and quantised to 8 bits, linear (no gamma), row 0 on top.
+///
+/// # Errors
+/// [`Error::Mismatch`] for different shapes or fewer than three channels,
+/// [`Error::PairOutOfRange`].
+pub fn difference_image(
+    reference: &Btf,
+    estimate: &Btf,
+    light: usize,
+    view: usize,
+    scale: f32,
+) -> Result<image::RgbImage> {
+    check_same(reference, estimate)?;
+    if reference.channel_count() < 3 {
+        return Err(Error::Mismatch("a difference image needs three channels".into()));
+    }
+    let (nl, nv) = (reference.lights().len(), reference.views().len());
+    if light >= nl || view >= nv {
+        return Err(Error::PairOutOfRange { light, view, lights: nl, views: nv });
+    }
+    let (w, h) = (reference.width(), reference.height());
+    let mut img = image::RgbImage::new(w as u32, h as u32);
+    for (x, y, px) in img.enumerate_pixels_mut() {
+        for c in 0..3 {
+            let d = (estimate.value(c, x as usize, y as usize, light, view)
+                - reference.value(c, x as usize, y as usize, light, view))
+            .abs()
+                * scale;
+            px.0[c] = (d.clamp(0.0, 1.0) * 255.0).round() as u8;
+        }
+    }
+    Ok(img)
+}
+
+/// Writes an 8-bit RGB image as PNG, atomically.
+///
+/// # Errors
+/// [`Error::Image`] if encoding fails, [`Error::Io`] if writing does.
+pub fn write_png(path: &Path, img: &image::RgbImage) -> Result<()> {
+    let mut bytes = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
+        .map_err(|source| Error::Image { path: path.to_path_buf(), source })?;
+    btf_io::write_atomic(path, &bytes)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use btf_io::{Limits, Sampling};
+
+    fn btf(f: impl Fn(usize) -> f32) -> Btf {
+        let s = Sampling::regular_hemisphere(1, 3);
+        let mut b = Btf::zeros(3, 2, Btf::rgb_names(), s.clone(), s, &Limits::default()).unwrap();
+        for (i, v) in b.data_mut().iter_mut().enumerate() {
+            *v = f(i);
+        }
+        b
+    }
+
+    #[test]
+    fn closed_forms() {
+        let r = btf(|i| (i % 5) as f32 * 0.25);
+        let e = btf(|i| (i % 5) as f32 * 0.25 + if i == 7 { 0.5 } else { 0.0 });
+        // One value off by 0.5: MSE = 0.25/len, peak = 1.
+        let len = r.data().len() as f64;
+        let want = 10.0 * (1.0 / (0.25 / len)).log10();
+        assert!((psnr(&r, &e).unwrap() - want).abs() < 1e-9);
+        assert_eq!(psnr(&r, &r).unwrap(), f64::INFINITY);
+        assert_eq!(relative_error(&[3.0, 4.0], &[3.0, 4.0]), 0.0);
+        assert!((relative_error(&[3.0, 4.0], &[0.0, 4.0]) - 0.6).abs() < 1e-15);
+        // Flat index 7 is channel 0, texel 0, pair 7 = (light 3, view 1) of 4×4 directions.
+        assert_eq!(r.pairs(), 16);
+        let map = error_map(&r, &e).unwrap();
+        let n = r.pairs() as f64;
+        assert!((f64::from(map[[0, 0]]) - (0.25 / (3.0 * n)).sqrt()).abs() < 1e-7);
+        assert_eq!(map[[0, 1]], 0.0);
+        let img = difference_image(&r, &e, 3, 1, 20.0).unwrap();
+        assert_eq!(img.get_pixel(0, 0).0, [255, 0, 0]);
+        assert_eq!(img.get_pixel(1, 0).0, [0, 0, 0]);
+        assert_eq!(difference_image(&r, &e, 3, 0, 20.0).unwrap().get_pixel(0, 0).0, [0, 0, 0]);
+    }
+}
