@@ -133,6 +133,9 @@ pub enum Error {
     /// From the model crate.
     #[error(transparent)]
     Model(#[from] btf_model::Error),
+    /// From the sampling crate (sample-set files).
+    #[error(transparent)]
+    Sampling(#[from] btf_sampling::Error),
     /// From the I/O crate.
     #[error(transparent)]
     Io(#[from] btf_io::Error),

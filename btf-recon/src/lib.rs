@@ -12,6 +12,27 @@
 //! ([`Solver::Ridge`]), its weight chosen by cross-validation on held-out *measured* pairs
 //! ([`CrossValidation`]), and the choice of a cluster model from the measurement alone
 //! ([`choose_model`]).
+//!
+//! ```
+//! use btf_color::ModelChannel;
+//! use btf_io::Sampling;
+//! use btf_model::{ChannelModel, ModelKind};
+//! use btf_recon::Reconstructor;
+//! use ndarray::{Array1, Array2, ShapeBuilder};
+//! let s = Sampling::regular_hemisphere(1, 3); // 4 directions, n = 16 pairs
+//! // An orthonormal 2-vector ABRDF basis: e₀ and e₅.
+//! let mut u = Array2::<f32>::zeros((16, 2).f());
+//! u[[0, 0]] = 1.0;
+//! u[[5, 1]] = 1.0;
+//! let model = ChannelModel::new(ModelKind::Abrdf, ModelChannel::LogY, s.clone(), s, u, Array1::ones(2)).unwrap();
+//! // Measure (light 0, view 0) = row 0 and (light 1, view 1) = row 1·4 + 1 = 5.
+//! let rec = Reconstructor::pseudo_inverse(&model, &[(0, 0), (1, 1)], None).unwrap();
+//! assert_eq!(rec.info().rank, 2);
+//! // 2 measured pairs × 3 texels (a 3×1 texture), one column per texel.
+//! let measured = Array2::from_shape_vec((2, 3).f(), vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]).unwrap();
+//! let full = rec.reconstruct_channel(measured.view(), 3, 1).unwrap(); // 16 × 3
+//! assert!((full[[5, 1]] - 4.0).abs() < 1e-6 && full[[7, 1]] == 0.0);
+//! ```
 
 mod cv;
 mod error;
@@ -25,11 +46,9 @@ pub use cv::{CrossValidation, CvReport, ModelChoice, choose_model, cross_validat
 pub use error::{Error, Result};
 pub use material::{
     ChannelModels, ChannelReport, Evaluation, ReconParams, evaluate, project_model11,
-    reconstruct_material, reconstruct_model11,
+    reconstruct_material, reconstruct_model11, sample_pairs,
 };
-pub use measurement::{
-    DEFAULT_DIRECTION_TOLERANCE_DEG, MeasuredImage, Measurement, Noise, match_directions,
-};
+pub use measurement::{DEFAULT_DIRECTION_TOLERANCE_DEG, Measurement, Noise, match_directions};
 pub use metrics::{
     ChannelErrors, channel_errors, difference_image, error_map, psnr, relative_error, write_png,
 };

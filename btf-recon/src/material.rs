@@ -264,3 +264,24 @@ pub fn evaluate(
         rec,
     ))
 }
+
+/// The pairs of a sample set, checked against a model's samplings (the set's light and
+/// view counts must be the model's).
+///
+/// # Errors
+/// [`Error::Mismatch`] for a set chosen on other samplings; [`Error::Sampling`] for
+/// out-of-range or repeated pairs.
+pub fn sample_pairs<'s>(
+    set: &'s btf_sampling::SampleSet,
+    model: &dyn LinearModel,
+) -> Result<&'s [(usize, usize)]> {
+    set.validate()?;
+    let (nl, nv) = (model.lights().len(), model.views().len());
+    if (set.light_count, set.view_count) != (nl, nv) {
+        return Err(Error::Mismatch(format!(
+            "the sample set indexes {}×{} light×view directions, the model has {nl}×{nv}",
+            set.light_count, set.view_count
+        )));
+    }
+    Ok(&set.pairs)
+}

@@ -1,10 +1,14 @@
 //! Sparse measurements: the measured values of a material at a sample set's pairs, either
 //! simulated from a fully measured BTF or matched from a lab's images by direction.
 
-use std::path::PathBuf;
+use std::path::Path;
 
-use btf_io::{Btf, Direction, Sampling};
-use ndarray::{Array2, ArrayView2, ShapeBuilder};
+use btf_io::{
+    Btf, Direction, EXR_DIR_FORMAT, EXR_DIR_VERSION, ExrDirOptions, ExrOptions, Limits,
+    MANIFEST_FILE, Manifest, ManifestEntry, MeasuredImage, MeasuredSet, PlanarImage, Sampling,
+    WriterInfo,
+};
+use ndarray::{Array2, Array3, ArrayView2, ShapeBuilder};
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
@@ -44,20 +48,6 @@ impl Noise {
             )))
         }
     }
-}
-
-/// One measured image: a texture of `W×H` texels at a (light, view) direction pair,
-/// planar channels (`data[c·W·H + y·W + x]`).
-#[derive(Debug, Clone, PartialEq)]
-pub struct MeasuredImage {
-    /// File name or label, for error messages.
-    pub name: PathBuf,
-    /// Light direction.
-    pub light: Direction,
-    /// View direction.
-    pub view: Direction,
-    /// Channel values, planar.
-    pub data: Vec<f32>,
 }
 
 /// The measured values of one material at `ns` (light, view) pairs, per channel an
@@ -138,43 +128,133 @@ impl Measurement {
         })
     }
 
-    /// A measurement from a lab's images: each image's light and view direction is
-    /// matched to the nearest direction of `lights` and `views` (the model's samplings);
-    /// farther than `tolerance_deg` is an error naming the image, as is a second image at
-    /// an already matched pair. Pairs are in image order.
+    /// A measurement from a lab's images (an exr-dir read by [`btf_io::read_exr_dir`]):
+    /// each image's light and view direction is matched to the nearest direction of
+    /// `lights` and `views` (the model's samplings); farther than `tolerance_deg` is an
+    /// error naming the image, as is a second image at an already matched pair. Pairs are
+    /// in manifest order; the manifest's own indices are not trusted (they may refer to
+    /// another sampling).
     ///
     /// # Errors
     /// [`Error::UnmatchedDirection`], [`Error::AmbiguousImages`], [`Error::Mismatch`] for
-    /// images of different sizes.
-    pub fn from_images(
+    /// an empty set.
+    pub fn from_measured_set(
+        set: &MeasuredSet,
         lights: Sampling,
         views: Sampling,
-        width: usize,
-        height: usize,
-        channels: Vec<String>,
-        images: &[MeasuredImage],
         tolerance_deg: f64,
     ) -> Result<Self> {
-        let pairs = match_directions(&lights, &views, images, tolerance_deg)?;
-        let (m, ns, nc) = (width * height, images.len(), channels.len());
-        for img in images {
-            if img.data.len() != nc * m {
+        let dir = set.source.parent().map(Path::to_path_buf).unwrap_or_default();
+        let pairs = match_directions(&lights, &views, &set.entries, &dir, tolerance_deg)?;
+        let (w, h, nc, ns) = (set.width, set.height, set.channels.len(), set.entries.len());
+        let m = w * h;
+        for e in &set.entries {
+            if e.image.dim() != (nc, h, w) {
                 return Err(Error::Mismatch(format!(
-                    "{}: holds {} values, a {width}×{height} image of {nc} channels needs {}",
-                    img.name.display(),
-                    img.data.len(),
-                    nc * m
+                    "{}: image is {:?}, the manifest says {nc} channels of {w}×{h}",
+                    dir.join(&e.file).display(),
+                    e.image.dim()
                 )));
             }
         }
         let mut data = vec![0.0f32; nc * m * ns];
-        data.par_chunks_mut(ns).enumerate().for_each(|(ct, dst)| {
+        data.par_chunks_mut(ns.max(1)).enumerate().for_each(|(ct, dst)| {
             let (c, t) = (ct / m, ct % m);
-            for (d, img) in dst.iter_mut().zip(images) {
-                *d = img.data[c * m + t];
+            for (d, e) in dst.iter_mut().zip(&set.entries) {
+                *d = e.image[[c, t / w, t % w]];
             }
         });
-        Self::from_data(width, height, lights, views, pairs, channels, data)
+        Self::from_data(w, h, lights, views, pairs, set.channels.clone(), data)
+    }
+
+    /// Reads a lab's exr-dir (images + `manifest.json`) and matches it to the model's
+    /// samplings (see [`Measurement::from_measured_set`]).
+    ///
+    /// # Errors
+    /// [`Error::Io`] for unreadable or invalid files, else as
+    /// [`Measurement::from_measured_set`].
+    pub fn read_exr_dir(
+        dir: &Path,
+        lights: Sampling,
+        views: Sampling,
+        tolerance_deg: f64,
+        limits: &Limits,
+    ) -> Result<Self> {
+        let set = btf_io::read_exr_dir(dir, limits)?;
+        Self::from_measured_set(&set, lights, views, tolerance_deg)
+    }
+
+    /// Writes the measured textures as an exr-dir: one linear EXR per measured pair
+    /// (`l{light}_v{view}.exr`) and `manifest.json` with each image's directions and
+    /// indices; `options.parameters` are recorded in the manifest (e.g. the noise).
+    /// The manifest is removed first and written last, so a folder with a manifest is
+    /// complete.
+    ///
+    /// # Errors
+    /// [`Error::Mismatch`] for a colour-model-11 measurement (images are linear);
+    /// [`Error::Io`] if writing fails.
+    pub fn write_exr_dir(&self, dir: &Path, options: &ExrDirOptions) -> Result<Manifest> {
+        if self.is_model11() {
+            return Err(Error::Mismatch(
+                "an exr-dir holds linear images; decode colour model 11 first".into(),
+            ));
+        }
+        std::fs::create_dir_all(dir).map_err(|e| btf_io::Error::io(dir, e))?;
+        let manifest_path = dir.join(MANIFEST_FILE);
+        match std::fs::remove_file(&manifest_path) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(btf_io::Error::io(&manifest_path, e).into()),
+        }
+        let (nc, ns, w, h) = (self.channels.len(), self.pairs.len(), self.width, self.height);
+        let digits = |n: usize| n.saturating_sub(1).to_string().len().max(3);
+        let (dl, dv) = (digits(self.lights.len()), digits(self.views.len()));
+        let mut entries = Vec::with_capacity(ns);
+        for (i, &(l, v)) in self.pairs.iter().enumerate() {
+            let file = format!("l{l:0dl$}_v{v:0dv$}.exr");
+            let data = Array3::from_shape_fn((nc, h, w), |(c, y, x)| {
+                self.channel_slice(c)[(y * w + x) * ns + i]
+            });
+            let image = PlanarImage { channels: self.channels.clone(), data };
+            let (ld, vd) = (self.lights.direction(l).degrees(), self.views.direction(v).degrees());
+            let comment = format!(
+                "light {l} (theta {:.4}, phi {:.4} deg), view {v} (theta {:.4}, phi {:.4} deg)",
+                ld[0], ld[1], vd[0], vd[1]
+            );
+            let exr = ExrOptions { pixel: options.pixel, comment: Some(comment) };
+            btf_io::write_exr_image(&dir.join(&file), &image, &exr)?;
+            entries.push(ManifestEntry {
+                file,
+                light: ld,
+                view: vd,
+                light_index: Some(l),
+                view_index: Some(v),
+            });
+        }
+        let mut parameters = options.parameters.clone();
+        parameters.insert("pairs".into(), ns.into());
+        parameters.insert("lights".into(), self.lights.len().into());
+        parameters.insert("views".into(), self.views.len().into());
+        let manifest = Manifest {
+            format: EXR_DIR_FORMAT.into(),
+            format_version: EXR_DIR_VERSION,
+            width: w,
+            height: h,
+            channels: self.channels.clone(),
+            light_sampling: Some(self.lights.name().to_string()),
+            view_sampling: Some(self.views.name().to_string()),
+            writer: Some(WriterInfo {
+                tool: options.tool.clone(),
+                version: options.version.clone(),
+                parameters,
+            }),
+            entries,
+        };
+        let mut json = serde_json::to_vec_pretty(&manifest)
+            .map_err(|e| Error::Mismatch(format!("cannot serialise the manifest: {e}")))?;
+        json.push(b'\n');
+        btf_io::write_atomic(&manifest_path, &json)?;
+        Ok(manifest)
     }
 
     /// Texels per row.
@@ -322,7 +402,8 @@ impl Measurement {
 }
 
 /// Matches each image's directions to the nearest sampling directions within
-/// `tolerance_deg`; returns the (light, view) index pairs in image order.
+/// `tolerance_deg`; returns the (light, view) index pairs in image order. Images are
+/// named `dir/file` in errors.
 ///
 /// # Errors
 /// [`Error::UnmatchedDirection`] naming the image, [`Error::AmbiguousImages`] when two
@@ -331,6 +412,7 @@ pub fn match_directions(
     lights: &Sampling,
     views: &Sampling,
     images: &[MeasuredImage],
+    dir: &Path,
     tolerance_deg: f64,
 ) -> Result<Vec<(usize, usize)>> {
     if !(tolerance_deg.is_finite() && tolerance_deg >= 0.0) {
@@ -342,12 +424,13 @@ pub fn match_directions(
     let mut owner: Vec<Option<usize>> = vec![None; nl * views.len()];
     let mut pairs = Vec::with_capacity(images.len());
     for (k, img) in images.iter().enumerate() {
-        let l = nearest(lights, &img.light, &img.name, "light", tolerance_deg)?;
-        let v = nearest(views, &img.view, &img.name, "view", tolerance_deg)?;
+        let name = dir.join(&img.file);
+        let l = nearest(lights, &img.light, &name, "light", tolerance_deg)?;
+        let v = nearest(views, &img.view, &name, "view", tolerance_deg)?;
         if let Some(first) = owner[v * nl + l].replace(k) {
             return Err(Error::AmbiguousImages {
-                first: images[first].name.clone(),
-                second: img.name.clone(),
+                first: dir.join(&images[first].file),
+                second: name,
                 light: l,
                 view: v,
             });
@@ -498,35 +581,38 @@ mod tests {
     }
 
     #[test]
-    fn images_match_by_direction_or_name_the_culprit() {
-        let s = Sampling::regular_hemisphere(2, 6);
-        let (w, h) = (2, 2);
+    fn exr_dir_round_trip_and_direction_matching() {
+        let btf = ramp();
+        let pairs = vec![(2, 1), (0, 3), (10, 10)];
+        let meas = Measurement::simulate(&btf, &pairs, None).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let manifest = meas.write_exr_dir(dir.path(), &ExrDirOptions::default()).unwrap();
+        assert_eq!(manifest.entries.len(), 3);
+        let (l, v) = (btf.lights().clone(), btf.views().clone());
+        let back =
+            Measurement::read_exr_dir(dir.path(), l.clone(), v.clone(), 2.0, &Limits::default())
+                .unwrap();
+        assert_eq!(back, meas, "f32 EXR round trip is exact");
+
+        // Directions off by 0.5° still match; by 3° they name the image.
+        let mut set = btf_io::read_exr_dir(dir.path(), &Limits::default()).unwrap();
         let tilt = |d: Direction, deg: f64| {
             let [t, p] = d.degrees();
             Direction::from_degrees(t + deg, p)
         };
-        let img = |name: &str, l: usize, v: usize, off: f64| MeasuredImage {
-            name: name.into(),
-            light: tilt(s.direction(l), off),
-            view: s.direction(v),
-            data: (0..3 * w * h).map(|i| (l * 100 + v * 10 + i) as f32).collect(),
-        };
-        let images = vec![img("a.exr", 2, 1, 0.5), img("b.exr", 0, 3, -0.3)];
-        let meas =
-            Measurement::from_images(s.clone(), s.clone(), w, h, Btf::rgb_names(), &images, 2.0)
-                .unwrap();
-        assert_eq!(meas.pairs(), &[(2, 1), (0, 3)]);
-        // Channel 1, texel 3 of image b: planar index 1·4 + 3.
-        assert_eq!(meas.channel(1)[[1, 3]], images[1].data[7]);
-
-        let far = vec![img("far.exr", 2, 1, 3.0)];
-        let err = Measurement::from_images(s.clone(), s.clone(), w, h, Btf::rgb_names(), &far, 2.0)
-            .unwrap_err();
-        assert!(matches!(&err, Error::UnmatchedDirection { which: "light", .. }));
-        assert!(err.to_string().contains("far.exr"), "{err}");
-        let twice = vec![img("a.exr", 2, 1, 0.0), img("c.exr", 2, 1, 0.4)];
-        let err = Measurement::from_images(s.clone(), s, w, h, Btf::rgb_names(), &twice, 2.0)
-            .unwrap_err();
-        assert!(err.to_string().contains("a.exr") && err.to_string().contains("c.exr"), "{err}");
+        set.entries[1].light = tilt(set.entries[1].light, 0.5);
+        let ok = Measurement::from_measured_set(&set, l.clone(), v.clone(), 2.0).unwrap();
+        assert_eq!(ok.pairs(), meas.pairs());
+        set.entries[1].view = tilt(set.entries[1].view, 3.0);
+        let err = Measurement::from_measured_set(&set, l.clone(), v.clone(), 2.0).unwrap_err();
+        assert!(matches!(&err, Error::UnmatchedDirection { which: "view", .. }));
+        assert!(err.to_string().contains(&set.entries[1].file), "{err}");
+        set.entries[1] = set.entries[0].clone();
+        set.entries[1].file = "copy.exr".into();
+        let err = Measurement::from_measured_set(&set, l, v, 2.0).unwrap_err();
+        assert!(
+            err.to_string().contains("copy.exr") && err.to_string().contains(&set.entries[0].file),
+            "{err}"
+        );
     }
 }
