@@ -4,7 +4,7 @@ use faer::Par;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::ComputeEigenvectors;
 use faer::linalg::svd::ComputeSvdVectors;
-use ndarray::{Array1, Array2, ArrayView2, ShapeBuilder};
+use ndarray::{Array1, Array2, ArrayView2, ShapeBuilder, s};
 
 use crate::real::check_finite;
 use crate::view::{col_mut, mat_mut, mat_ref};
@@ -146,14 +146,18 @@ pub fn thin_qr<T: Real>(a: ArrayView2<'_, T>) -> Result<(Array2<T>, Array2<T>)> 
 pub(crate) fn qr_unchecked<T: Real>(a: ArrayView2<'_, T>) -> (Array2<T>, Array2<T>) {
     let (m, n) = a.dim();
     let p = m.min(n);
-    let mut q = Array2::<T>::zeros((m, p).f());
     let mut r = Array2::<T>::zeros((p, n).f());
-    if p > 0 {
-        let qr = faer::linalg::solvers::Qr::new(mat_ref(a));
-        mat_mut(q.view_mut()).copy_from(qr.compute_thin_Q());
-        mat_mut(r.view_mut()).copy_from(qr.thin_R());
+    if p == 0 {
+        return (Array2::zeros((m, 0).f()), r);
     }
-    (q, r)
+    let (work, coeff) = householder_qr(a);
+    // R is the upper trapezoid of the first p rows.
+    for j in 0..n {
+        for i in 0..=j.min(p - 1) {
+            r[(i, j)] = work[(i, j)];
+        }
+    }
+    (thin_q(work, &coeff), r)
 }
 
 /// The orthonormal basis `Q` (m×min(m, n)) of the thin QR of `a`.
@@ -162,12 +166,70 @@ pub(crate) fn qr_unchecked<T: Real>(a: ArrayView2<'_, T>) -> (Array2<T>, Array2<
 /// orthonormal (to rounding), whatever the rank. No finiteness check: NaN in, NaN out.
 pub fn orthonormalize<T: Real>(a: ArrayView2<'_, T>) -> Array2<T> {
     let (m, n) = a.dim();
-    let p = m.min(n);
-    let mut q = Array2::<T>::zeros((m, p).f());
-    if p > 0 {
-        let qr = faer::linalg::solvers::Qr::new(mat_ref(a));
-        mat_mut(q.view_mut()).copy_from(qr.compute_thin_Q());
+    if m.min(n) == 0 {
+        return Array2::zeros((m, 0).f());
     }
+    let (work, coeff) = householder_qr(a);
+    thin_q(work, &coeff)
+}
+
+/// Blocked Householder QR of a column-major copy of `a` (faer's `qr_in_place`): returns
+/// the factored matrix (R in the upper trapezoid, the Householder vectors below the
+/// diagonal) and the block coefficients. `min(m, n) > 0`.
+fn householder_qr<T: Real>(a: ArrayView2<'_, T>) -> (Array2<T>, faer::Mat<T>) {
+    use faer::linalg::qr::no_pivoting::factor;
+    let (m, n) = a.dim();
+    let p = m.min(n);
+    let par = par();
+    let mut work = Array2::<T>::zeros((m, n).f());
+    work.assign(&a);
+    let block = factor::recommended_block_size::<T>(m, n);
+    let mut coeff = faer::Mat::<T>::zeros(block, p);
+    let req = factor::qr_in_place_scratch::<T>(m, n, block, par, Default::default());
+    let mut buf = MemBuffer::new(req);
+    factor::qr_in_place(
+        mat_mut(work.view_mut()),
+        coeff.as_mut(),
+        par,
+        MemStack::new(&mut buf),
+        Default::default(),
+    );
+    (work, coeff)
+}
+
+/// Forms the first `min(m, n)` columns of Q from the output of [`householder_qr`],
+/// reusing its buffer for the unit-lower-trapezoidal Householder basis (the layout
+/// faer's own `Qr` keeps).
+fn thin_q<T: Real>(mut work: Array2<T>, coeff: &faer::Mat<T>) -> Array2<T> {
+    use faer::linalg::householder;
+    let (m, n) = work.dim();
+    let p = m.min(n);
+    let mut basis = work.slice_mut(s![.., ..p]);
+    for j in 0..p {
+        for i in 0..j {
+            basis[(i, j)] = T::zero();
+        }
+        basis[(j, j)] = T::one();
+    }
+    let mut q = Array2::<T>::zeros((m, p).f());
+    for j in 0..p {
+        q[(j, j)] = T::one();
+    }
+    let par = par();
+    let req = householder::apply_block_householder_sequence_on_the_left_in_place_scratch::<T>(
+        m,
+        coeff.nrows(),
+        p,
+    );
+    let mut buf = MemBuffer::new(req);
+    householder::apply_block_householder_sequence_on_the_left_in_place_with_conj(
+        mat_ref(work.slice(s![.., ..p])),
+        coeff.as_ref(),
+        faer::Conj::No,
+        mat_mut(q.view_mut()),
+        par,
+        MemStack::new(&mut buf),
+    );
     q
 }
 

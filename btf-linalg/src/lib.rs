@@ -10,7 +10,12 @@
 //!
 //! All functions are generic over [`Real`] (`f32`, `f64`). Decompositions check their
 //! input for NaN/∞ and return [`Error::NonFinite`] instead of iterating on garbage;
-//! shape mismatches panic (programmer errors). Parallelism is rayon's global pool.
+//! shape mismatches panic (programmer errors).
+//!
+//! Threads: faer runs on rayon's global pool (`Par::rayon(0)`), so calls compose with
+//! callers' own `par_iter`. With `openblas`, Debian's pthreads OpenBLAS starts its own
+//! threads per GEMM: keep one level of parallelism (big GEMMs from one thread, or
+//! `OPENBLAS_NUM_THREADS=1` inside rayon loops; see linalg-measurements.md §4).
 //!
 //! ```
 //! use ndarray::array;
