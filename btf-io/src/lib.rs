@@ -35,6 +35,7 @@ mod planes;
 mod progress;
 mod sampling;
 mod source;
+mod ubo2003;
 
 pub use atomic::{write_atomic, write_atomic_with};
 pub use btf::{Btf, Limits, Metadata};
@@ -58,3 +59,7 @@ pub use manifest::{
 pub use progress::{Flow, NoProgress, Progress};
 pub use sampling::Sampling;
 pub use source::MaterialSource;
+pub use ubo2003::{
+    Ubo2003Info, Ubo2003Kind, Ubo2003Options, inspect_ubo2003, parse_member_name, read_ubo2003,
+    read_ubo2003_with, srgb_to_linear,
+};
