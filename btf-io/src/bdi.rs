@@ -12,7 +12,7 @@ use std::path::Path;
 
 use half::f16;
 
-use crate::format::Crop;
+use crate::format::{Crop, Selection};
 use crate::header::{CommonHeader, HeaderOut, Input, Signature, put_u8, put_u32, read_rotations};
 use crate::{Btf, Error, Limits, Progress, Result, write_atomic_with};
 
@@ -27,6 +27,8 @@ const RUN_MAX: usize = 16;
 #[derive(Debug)]
 pub(crate) struct BdiHeader {
     pub(crate) common: CommonHeader,
+    /// The file (for errors raised while decoding).
+    path: std::path::PathBuf,
     pub(crate) compression: u8,
     /// `W·H` mask bytes (compression 2 only; full files store every texel).
     mask: Option<Vec<u8>>,
@@ -135,6 +137,7 @@ pub(crate) fn read_header<R: Read + Seek>(
         ));
     }
     Ok(BdiHeader {
+        path: input.path().to_path_buf(),
         common,
         compression,
         mask,
@@ -152,6 +155,7 @@ pub(crate) fn read_data<R: Read + Seek>(
     input: &mut Input<R>,
     header: &BdiHeader,
     crop: Crop,
+    sel: &Selection,
     limits: &Limits,
     progress: &dyn Progress,
 ) -> Result<Btf> {
@@ -160,8 +164,8 @@ pub(crate) fn read_data<R: Read + Seek>(
         crop.width,
         crop.height,
         c.channels.clone(),
-        c.lights.clone(),
-        c.views.clone(),
+        sel.lights.clone(),
+        sel.views.clone(),
         limits,
     )?;
     btf.metadata = c.metadata.clone();
@@ -199,12 +203,29 @@ pub(crate) fn read_data<R: Read + Seek>(
     };
 
     let abrdf_bytes = header.abrdf_len * 2;
+    let value_bytes = 2 * nc; // one pair, all channels
+    // Few pairs of many: read each pair's values alone (a texture costs one small read per
+    // texel); otherwise whole ABRDFs.
+    let per_pair = sel.pairs.as_ref().filter(|p| p.len() * 4 < header.abrdf_len / nc);
     let mut buf: Vec<u8> = Vec::new();
+    let store = |btf: &mut Btf, texel: usize, q: usize, values: &[u8], at: u64| -> Result<()> {
+        for (ch, h) in values.chunks_exact(2).enumerate() {
+            let v = f16::from_le_bytes([h[0], h[1]]).to_f32();
+            if !v.is_finite() {
+                return Err(input_invalid(input_path(header), at + 2 * ch as u64, v));
+            }
+            btf.data_mut()[(ch * crop_texels + texel) * n + q] = v;
+        }
+        Ok(())
+    };
     progress.begin("reading BDI", crop.height as u64);
     let mut t = 0;
     while t < crop_texels {
         let Some(s0) = storage[t] else {
             t += 1;
+            if t % crop.width == 0 {
+                let _ = progress.advance(1);
+            }
             continue;
         };
         // A run: consecutive storage indices in one chunk, within one crop row.
@@ -219,31 +240,53 @@ pub(crate) fn read_data<R: Read + Seek>(
             len += 1;
         }
         let offset = header.chunk_payload[chunk] + ((s0 % header.per_chunk) * abrdf_bytes) as u64;
-        input.seek(offset)?;
-        buf.resize(len * abrdf_bytes, 0);
-        input.read_exact(&mut buf, &format!("chunk {chunk}"))?;
-        for (j, abrdf) in buf.chunks_exact(abrdf_bytes).enumerate() {
-            let texel = t + j;
-            for (i, h) in abrdf.chunks_exact(2).enumerate() {
-                let v = f16::from_le_bytes([h[0], h[1]]).to_f32();
-                if !v.is_finite() {
-                    return Err(input.invalid(
-                        offset + (j * abrdf_bytes + 2 * i) as u64,
-                        format!("value {v} in chunk {chunk} (the data must be finite)"),
-                    ));
+        let what = format!("chunk {chunk}");
+        if let Some(pairs) = per_pair {
+            buf.resize(value_bytes, 0);
+            for j in 0..len {
+                for (q, &pair) in pairs.iter().enumerate() {
+                    let at = offset + (j * abrdf_bytes + pair * value_bytes) as u64;
+                    input.seek(at)?;
+                    input.read_exact(&mut buf, &what)?;
+                    store(&mut btf, t + j, q, &buf, at)?;
                 }
-                let (p, ch) = (i / nc, i % nc);
-                btf.data_mut()[(ch * crop_texels + texel) * n + p] = v;
+            }
+        } else {
+            input.seek(offset)?;
+            buf.resize(len * abrdf_bytes, 0);
+            input.read_exact(&mut buf, &what)?;
+            for (j, abrdf) in buf.chunks_exact(abrdf_bytes).enumerate() {
+                let at = offset + (j * abrdf_bytes) as u64;
+                match &sel.pairs {
+                    None => {
+                        for (q, values) in abrdf.chunks_exact(value_bytes).enumerate() {
+                            store(&mut btf, t + j, q, values, at + (q * value_bytes) as u64)?;
+                        }
+                    }
+                    Some(pairs) => {
+                        for (q, &pair) in pairs.iter().enumerate() {
+                            let values = &abrdf[pair * value_bytes..(pair + 1) * value_bytes];
+                            store(&mut btf, t + j, q, values, at + (pair * value_bytes) as u64)?;
+                        }
+                    }
+                }
             }
         }
-        let row_end = (t + len) % crop.width == 0;
         t += len;
-        if row_end {
+        if t % crop.width == 0 {
             let _ = progress.advance(1);
         }
     }
     progress.finish();
     Ok(btf)
+}
+
+fn input_path(header: &BdiHeader) -> &Path {
+    &header.path
+}
+
+fn input_invalid(path: &Path, at: u64, v: f32) -> Error {
+    Error::invalid(path, at, format!("value {v} in the ABRDF data (the data must be finite)"))
 }
 
 /// Writes `btf` as a compression-0 BDI (values as stored channels, f16).

@@ -12,7 +12,7 @@ use std::path::Path;
 use btf_color::ColorModel;
 use ndarray::{Array1, Array2};
 
-use crate::format::Crop;
+use crate::format::{Crop, Selection};
 use crate::header::{
     CommonHeader, HeaderOut, Input, Signature, put_f32, put_i32, put_u8, put_u32, read_rotations,
 };
@@ -143,6 +143,7 @@ pub(crate) fn read_data<R: Read + Seek>(
     input: &mut Input<R>,
     header: &DfmfHeader,
     crop: Crop,
+    sel: &Selection,
     k: Option<usize>,
     limits: &Limits,
     progress: &dyn Progress,
@@ -152,8 +153,8 @@ pub(crate) fn read_data<R: Read + Seek>(
         crop.width,
         crop.height,
         c.channels.clone(),
-        c.lights.clone(),
-        c.views.clone(),
+        sel.lights.clone(),
+        sel.views.clone(),
         limits,
     )?;
     btf.metadata = c.metadata.clone();
@@ -167,6 +168,7 @@ pub(crate) fn read_data<R: Read + Seek>(
             k,
             c.width,
             crop,
+            sel,
             &mut btf,
             i,
             limits,

@@ -10,7 +10,7 @@ use std::path::Path;
 
 use ndarray::{Array2, ShapeBuilder};
 
-use crate::format::Crop;
+use crate::format::{Crop, Selection};
 use crate::header::{CommonHeader, HeaderOut, Input, Signature, put_u8, put_u32, read_rotations};
 use crate::planes::{self, Factors, Plane, Truncated};
 use crate::{Btf, Error, Limits, Progress, Result, write_atomic_with};
@@ -134,6 +134,7 @@ pub(crate) fn read_data<R: Read + Seek>(
     input: &mut Input<R>,
     header: &FmfHeader,
     crop: Crop,
+    sel: &Selection,
     k: Option<usize>,
     limits: &Limits,
     progress: &dyn Progress,
@@ -143,14 +144,14 @@ pub(crate) fn read_data<R: Read + Seek>(
         crop.width,
         crop.height,
         c.channels.clone(),
-        c.lights.clone(),
-        c.views.clone(),
+        sel.lights.clone(),
+        sel.views.clone(),
         limits,
     )?;
     btf.metadata = c.metadata.clone();
     let k = k.map_or(header.components, |k| k.min(header.components));
     progress.begin("decoding FMF", 1);
-    planes::decode(input, &header.factors(), "FMF", k, c.width, crop, &mut btf, 0, limits)?;
+    planes::decode(input, &header.factors(), "FMF", k, c.width, crop, sel, &mut btf, 0, limits)?;
     let _ = progress.advance(1);
     progress.finish();
     Ok(btf)

@@ -127,6 +127,11 @@ pub struct ReadOptions {
     /// Factorised formats: use only the first `K` components of each channel (btflib's
     /// `quality`); ignored for BDI.
     pub components: Option<usize>,
+    /// Only these light indices, in this order (the result's light sampling); reads only
+    /// what they need (one texture of a DFMF: one row of each `U`).
+    pub lights: Option<Vec<usize>>,
+    /// Only these view indices, in this order.
+    pub views: Option<Vec<usize>>,
     /// Return the stored channel values: no colour model, dynamic-range restoration or
     /// cosine division (`metadata.cosine` keeps the file's flag).
     pub raw: bool,
@@ -339,8 +344,9 @@ fn read_input<R: Read + Seek>(
     let c = parsed.common();
     let crop = options.crop.unwrap_or(Crop::full(c.width, c.height));
     crop.check(c.width, c.height)?;
+    let sel = Selection::new(c, options.lights.as_deref(), options.views.as_deref())?;
     let mut btf = match &parsed {
-        Parsed::Bdi(h) => bdi::read_data(input, h, crop, limits, progress)?,
+        Parsed::Bdi(h) => bdi::read_data(input, h, crop, &sel, limits, progress)?,
         Parsed::Dfmf(h) => {
             if !options.raw && h.color_model.is_none() {
                 return Err(Error::Unsupported {
@@ -352,9 +358,11 @@ fn read_input<R: Read + Seek>(
                     ),
                 });
             }
-            dfmf::read_data(input, h, crop, options.components, limits, progress)?
+            dfmf::read_data(input, h, crop, &sel, options.components, limits, progress)?
         }
-        Parsed::Fmf(h) => fmf::read_data(input, h, crop, options.components, limits, progress)?,
+        Parsed::Fmf(h) => {
+            fmf::read_data(input, h, crop, &sel, options.components, limits, progress)?
+        }
     };
     match &parsed {
         Parsed::Dfmf(h) if options.raw => {
@@ -375,6 +383,55 @@ fn read_input<R: Read + Seek>(
         divide_by_cosine(&mut btf, input.path());
     }
     Ok(btf)
+}
+
+/// The (light, view) pairs a read decodes: the result's samplings and, per result pair
+/// `v'·nL' + l'`, the file's pair index (`None` when everything is read in file order).
+pub(crate) struct Selection {
+    pub(crate) lights: Sampling,
+    pub(crate) views: Sampling,
+    pub(crate) pairs: Option<Vec<usize>>,
+}
+
+impl Selection {
+    fn new(c: &CommonHeader, lights: Option<&[usize]>, views: Option<&[usize]>) -> Result<Self> {
+        let (nl, nv) = (c.lights.len(), c.views.len());
+        let pick = |s: &Sampling, idx: Option<&[usize]>, what: &str| -> Result<Sampling> {
+            match idx {
+                None => Ok(s.clone()),
+                Some([]) => Err(Error::Argument(format!("an empty {what} selection"))),
+                Some(idx) => {
+                    if let Some(&bad) = idx.iter().find(|&&i| i >= s.len()) {
+                        return Err(Error::Argument(format!(
+                            "{what} index {bad} is out of range (the file has {} {what}s)",
+                            s.len()
+                        )));
+                    }
+                    let dirs = idx.iter().map(|&i| s.direction(i)).collect();
+                    Ok(Sampling::new(format!("{} (selected)", s.name()), dirs))
+                }
+            }
+        };
+        let sel_lights = pick(&c.lights, lights, "light")?;
+        let sel_views = pick(&c.views, views, "view")?;
+        let identity = |idx: Option<&[usize]>, n: usize| {
+            idx.is_none_or(|i| i.len() == n && i.iter().enumerate().all(|(a, &b)| a == b))
+        };
+        let pairs = if identity(lights, nl) && identity(views, nv) {
+            None
+        } else {
+            let all_l: Vec<usize> = (0..nl).collect();
+            let all_v: Vec<usize> = (0..nv).collect();
+            let (ls, vs) = (lights.unwrap_or(&all_l), views.unwrap_or(&all_v));
+            Some(vs.iter().flat_map(|&v| ls.iter().map(move |&l| v * nl + l)).collect())
+        };
+        let (lights, views) = if pairs.is_none() {
+            (c.lights.clone(), c.views.clone())
+        } else {
+            (sel_lights, sel_views)
+        };
+        Ok(Selection { lights, views, pairs })
+    }
 }
 
 /// Elements per parallel work item of the per-value passes.

@@ -6,7 +6,7 @@ use std::io::{self, Read, Seek, Write};
 use half::f16;
 use ndarray::{Array1, Array2, ArrayView2, ShapeBuilder, s};
 
-use crate::format::Crop;
+use crate::format::{Crop, Selection};
 use crate::header::Input;
 use crate::{Btf, Error, Limits, Result};
 
@@ -133,6 +133,7 @@ pub(crate) fn decode<R: Read + Seek>(
     k: usize,
     width: usize,
     crop: Crop,
+    sel: &Selection,
     out: &mut Btf,
     first_channel: usize,
     limits: &Limits,
@@ -149,7 +150,16 @@ pub(crate) fn decode<R: Read + Seek>(
     let cap =
         limits.check(&format!("{}: {what}", input.path().display()), (dir_rows * k) as u128, 4)?;
     let mut p = Vec::with_capacity(cap);
-    read_rows(input, &f.dir, &format!("{what} direction factor"), 0, dir_rows as u64, k, &mut p)?;
+    let dir_what = format!("{what} direction factor");
+    let di = f.dir_interleave as u64;
+    match &sel.pairs {
+        None => read_rows(input, &f.dir, &dir_what, 0, dir_rows as u64, k, &mut p)?,
+        Some(pairs) => {
+            for &pair in pairs {
+                read_rows(input, &f.dir, &dir_what, pair as u64 * di, di, k, &mut p)?;
+            }
+        }
+    }
     let p = Array2::from_shape_vec((dir_rows, k), p).expect("rows × k values were read");
 
     let ti = f.texel_interleave;

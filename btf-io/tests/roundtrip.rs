@@ -20,7 +20,7 @@ fn tmp() -> tempfile::TempDir {
 }
 
 fn opts(crop: Option<Crop>, components: Option<usize>, raw: bool) -> ReadOptions {
-    ReadOptions { crop, components, raw, limits: Limits::default() }
+    ReadOptions { crop, components, raw, ..ReadOptions::default() }
 }
 
 fn model11_names() -> Vec<String> {
@@ -608,4 +608,70 @@ fn file_source_loads_each_file() {
     assert_eq!(src.len(), 2);
     assert_eq!((src.name(0), src.name(1)), ("red_felt".to_string(), "wood".to_string()));
     assert_eq!(src.load(1).unwrap().width(), 2);
+}
+
+/// Reading a subset of lights and views (in a chosen order) equals picking them from the
+/// full read, for every format and both BDI access paths (per pair, whole ABRDFs).
+/// BDI values are copied, so they agree exactly. The factorised formats are compared raw:
+/// a GEMM with fewer rows may sum `Σ_k U_pk·SxV_tk` in another order, and two f32 sums of
+/// K terms differ by ≤ 2K·2^-24·Σ|U_pk||SxV_tk| ≤ 2K·2^-24·‖b_t‖ (Cauchy–Schwarz, ‖U_p‖ ≤ 1;
+/// ‖b_t‖ of all channels bounds FMF's one matrix and each DFMF channel).
+#[test]
+fn direction_selection_equals_picking_from_the_full_read() {
+    let dir = tmp();
+    let rgb = fmf_low_rank(6, 5, 100);
+    let mut cases = Vec::new();
+    for (name, format) in [("s.bdi", Format::Bdi), ("s.btf", Format::Dfmf), ("f.btf", Format::Fmf)]
+    {
+        let path = dir.path().join(name);
+        write(&path, &rgb, &WriteOptions { format, components: Some(3) }).unwrap();
+        cases.push(path);
+    }
+    let crop = Crop { x: 1, y: 2, width: 4, height: 3 };
+    type Pick = Option<Vec<usize>>;
+    let selections: [(Pick, Pick); 4] = [
+        (Some(vec![3]), Some(vec![2])),
+        (Some(vec![6, 0]), Some(vec![1, 3])),
+        (None, Some(vec![0])),
+        (Some(vec![5]), None),
+    ];
+    for (f, path) in cases.iter().enumerate() {
+        let raw = f > 0;
+        let full = read(path, &opts(Some(crop), None, raw)).unwrap();
+        for (lights, views) in &selections {
+            let o = ReadOptions {
+                crop: Some(crop),
+                lights: lights.clone(),
+                views: views.clone(),
+                raw,
+                ..ReadOptions::default()
+            };
+            let sel = read(path, &o).unwrap();
+            let ls = lights.clone().unwrap_or_else(|| (0..full.lights().len()).collect());
+            let vs = views.clone().unwrap_or_else(|| (0..full.views().len()).collect());
+            assert_eq!((sel.lights().len(), sel.views().len()), (ls.len(), vs.len()));
+            for (i, &l) in ls.iter().enumerate() {
+                assert_eq!(sel.lights().direction(i), full.lights().direction(l));
+            }
+            for c in 0..3 {
+                for (x, y) in [(0, 0), (3, 2), (1, 1)] {
+                    let norm =
+                        (0..3).map(|c| abrdf_norm(full.abrdf(c, x, y)).powi(2)).sum::<f64>().sqrt();
+                    let tol = if raw { 2.0 * 3.0 * F32_EPS * norm } else { 0.0 };
+                    for (j, &v) in vs.iter().enumerate() {
+                        for (i, &l) in ls.iter().enumerate() {
+                            let (a, b) = (sel.value(c, x, y, i, j), full.value(c, x, y, l, v));
+                            assert!(
+                                ((a - b) as f64).abs() <= tol,
+                                "{} lights {lights:?} views {views:?}: {a} vs {b}",
+                                path.display()
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        let bad = ReadOptions { lights: Some(vec![7]), ..ReadOptions::default() };
+        assert!(matches!(read(path, &bad), Err(btf_io::Error::Argument(_))));
+    }
 }
