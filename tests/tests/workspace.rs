@@ -18,10 +18,17 @@ fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
         ("btf-recon", &["btf-model", "btf-sampling", "btf-io", "btf-color", "btf-linalg"][..]),
         ("btf-render", &["btf-io", "btf-color"][..]),
         (
+            "btf-experiment",
+            &[
+                "btf-color", "btf-io", "btf-synth", "btf-model", "btf-sampling", "btf-recon",
+                "btf-render",
+            ][..],
+        ),
+        (
             "btf-cli",
             &[
                 "btf-color", "btf-linalg", "btf-io", "btf-synth", "btf-model", "btf-sampling",
-                "btf-recon", "btf-render",
+                "btf-recon", "btf-render", "btf-experiment",
             ][..],
         ),
         ("xtask", &[][..]),
@@ -29,7 +36,7 @@ fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
             "tests",
             &[
                 "btf-color", "btf-linalg", "btf-io", "btf-synth", "btf-model", "btf-sampling",
-                "btf-recon", "btf-render", "btf-cli",
+                "btf-recon", "btf-render", "btf-experiment", "btf-cli",
             ][..],
         ),
     ])

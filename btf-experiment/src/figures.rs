@@ -1,0 +1,188 @@
+//! Pictures: figure 3b (samplings on the parabolic disk), figure 4 (renderings of the
+//! held-out material and its reconstructions, 20× difference images) and error plots.
+//! Drawn with the `image` crate (PNG) and as plain SVG text, so no font or plotting
+//! backend is needed.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use btf_io::{Btf, Progress, Sampling};
+use btf_render::{Camera, Light, Scene, Shape};
+use btf_sampling::SampleSet;
+use image::{Rgb, RgbImage};
+
+use crate::{Error, Result};
+
+fn save_png(path: &Path, img: &RgbImage) -> Result<()> {
+    btf_recon::write_png(path, img)?;
+    Ok(())
+}
+
+fn disc(img: &mut RgbImage, cx: f64, cy: f64, r: f64, colour: [u8; 3]) {
+    let (w, h) = (img.width() as i64, img.height() as i64);
+    let r2 = r * r;
+    for y in (cy - r).floor() as i64..=(cy + r).ceil() as i64 {
+        for x in (cx - r).floor() as i64..=(cx + r).ceil() as i64 {
+            let (dx, dy) = (x as f64 - cx, y as f64 - cy);
+            if x >= 0 && y >= 0 && x < w && y < h && dx * dx + dy * dy <= r2 {
+                img.put_pixel(x as u32, y as u32, Rgb(colour));
+            }
+        }
+    }
+}
+
+fn circle(img: &mut RgbImage, cx: f64, cy: f64, r: f64, colour: [u8; 3]) {
+    let steps = (r * 8.0) as usize;
+    for i in 0..steps {
+        let a = i as f64 / steps as f64 * std::f64::consts::TAU;
+        let (x, y) = (cx + r * a.cos(), cy + r * a.sin());
+        if x >= 0.0 && y >= 0.0 && (x as u32) < img.width() && (y as u32) < img.height() {
+            img.put_pixel(x as u32, y as u32, Rgb(colour));
+        }
+    }
+}
+
+/// Figure 3b: the light (left) and view (right) directions of `set` on the parabolic
+/// disk, marker area proportional to how often each direction is used; the sampling's
+/// other directions as grey dots. PNG.
+pub fn plot_samples(path: &Path, set: &SampleSet, lights: &Sampling, views: &Sampling) -> Result<()> {
+    let r = 150.0;
+    let (w, h) = (2 * 340, 340);
+    let mut img = RgbImage::from_pixel(w, h, Rgb([255, 255, 255]));
+    let mut light_use = vec![0usize; lights.len()];
+    let mut view_use = vec![0usize; views.len()];
+    for &(l, v) in &set.pairs {
+        light_use[l] += 1;
+        view_use[v] += 1;
+    }
+    for (panel, (sampling, uses, colour)) in
+        [(lights, &light_use, [200u8, 60, 20]), (views, &view_use, [20u8, 80, 200])].into_iter().enumerate()
+    {
+        let (cx, cy) = (170.0 + panel as f64 * 340.0, 170.0);
+        circle(&mut img, cx, cy, r, [0, 0, 0]);
+        let max = uses.iter().copied().max().unwrap_or(1).max(1) as f64;
+        for (i, d) in sampling.directions().iter().enumerate() {
+            let [u, v] = d.to_parabolic();
+            // Image rows grow downwards; the disk's +y points up.
+            let (x, y) = (cx + u * r, cy - v * r);
+            disc(&mut img, x, y, 1.5, [170, 170, 170]);
+            if uses[i] > 0 {
+                disc(&mut img, x, y, 2.5 + 6.0 * (uses[i] as f64 / max).sqrt(), colour);
+            }
+        }
+    }
+    save_png(path, &img)
+}
+
+/// Figure 4 for one class: the held-out material and each reconstruction rendered on a
+/// draped cloth under the same light (`<class>-<label>.png`), the paper's 20× absolute
+/// difference of one texture (θ_l ≈ 45°, θ_v = 0) per reconstruction
+/// (`<class>-<label>-diff20.png`), and all renderings side by side (`<class>-figure4.png`).
+pub fn render_comparison(
+    dir: &Path,
+    class: &str,
+    truth: &Btf,
+    reconstructions: &[(String, Btf)],
+    size: usize,
+    progress: &dyn Progress,
+) -> Result<()> {
+    let scene = Scene {
+        // The draped cloth shows the material at many (light, view) pairs at once and,
+        // unlike a sphere, does not pinch the texture at poles.
+        shape: Shape::Cloth,
+        camera: Camera { theta_deg: 40.0, ..Camera::default() },
+        light: Light::Directional { theta_deg: 50.0, phi_deg: -30.0, irradiance: 1.0 },
+        size: [size, size],
+        tiling: 3.0,
+        exposure: 1.0,
+    };
+    let mut row = Vec::new();
+    let truth_img = btf_render::render(truth, &scene, progress)?;
+    truth_img.write_png(&dir.join(format!("{class}-truth.png")))?;
+    row.push(truth_img);
+    let light = nearest_index(truth.lights(), 45.0);
+    let view = nearest_index(truth.views(), 0.0);
+    for (label, rec) in reconstructions {
+        let img = btf_render::render(rec, &scene, progress)?;
+        img.write_png(&dir.join(format!("{class}-{label}.png")))?;
+        row.push(img);
+        let diff = btf_recon::difference_image(truth, rec, light, view, 20.0)?;
+        save_png(&dir.join(format!("{class}-{label}-diff20.png")), &diff)?;
+    }
+    let mut strip = RgbImage::from_pixel((size * row.len()) as u32, size as u32, Rgb([0, 0, 0]));
+    for (i, img) in row.iter().enumerate() {
+        let bytes = img.to_srgb8();
+        for y in 0..size {
+            for x in 0..size {
+                let o = 3 * (y * size + x);
+                strip.put_pixel((i * size + x) as u32, y as u32, Rgb([bytes[o], bytes[o + 1], bytes[o + 2]]));
+            }
+        }
+    }
+    save_png(&dir.join(format!("{class}-figure4.png")), &strip)
+}
+
+/// The direction of a sampling closest to inclination `theta_deg` at azimuth 0.
+fn nearest_index(sampling: &Sampling, theta_deg: f64) -> usize {
+    sampling.nearest(&btf_io::Direction::from_degrees(theta_deg, 0.0)).map_or(0, |(i, _)| i)
+}
+
+/// A grouped bar chart of errors (percent) per class: one group per class, one bar per
+/// series, as SVG (with labels) and PNG (bars only, same layout). `series` are
+/// `(name, values per class)`.
+pub fn plot_errors(
+    svg_path: &Path,
+    png_path: &Path,
+    title: &str,
+    classes: &[String],
+    series: &[(String, Vec<f64>)],
+) -> Result<()> {
+    const COLOURS: [[u8; 3]; 6] =
+        [[60, 60, 60], [220, 80, 40], [240, 170, 40], [40, 110, 200], [90, 180, 230], [60, 160, 90]];
+    let (w, h, left, bottom, top) = (900.0, 420.0, 60.0, 60.0, 40.0);
+    let max = series.iter().flat_map(|(_, v)| v.iter().copied()).filter(|v| v.is_finite()).fold(1e-9, f64::max);
+    let max = (max * 1.1).max(1e-6);
+    let group = (w - left - 20.0) / classes.len().max(1) as f64;
+    let bar = group * 0.8 / series.len().max(1) as f64;
+    let y_of = |v: f64| h - bottom - (v / max) * (h - bottom - top);
+
+    let mut svg = String::new();
+    let _ = writeln!(svg, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">"#);
+    let _ = writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/><text x="{}" y="20" font-size="15">{}</text>"#, left, xml_escape(title));
+    let _ = writeln!(svg, r#"<line x1="{left}" y1="{}" x2="{}" y2="{}" stroke="black"/>"#, h - bottom, w - 20.0, h - bottom);
+    for t in 0..=4 {
+        let v = max * t as f64 / 4.0;
+        let _ = writeln!(svg, r##"<text x="5" y="{:.1}">{:.1}%</text><line x1="{left}" x2="{}" y1="{:.1}" y2="{:.1}" stroke="#ddd"/>"##, y_of(v) + 4.0, v, w - 20.0, y_of(v), y_of(v));
+    }
+    let mut png = RgbImage::from_pixel(w as u32, h as u32, Rgb([255, 255, 255]));
+    for (c, class) in classes.iter().enumerate() {
+        let x0 = left + c as f64 * group + group * 0.1;
+        let _ = writeln!(svg, r#"<text x="{:.1}" y="{}" text-anchor="middle">{}</text>"#, x0 + group * 0.4, h - bottom + 16.0, xml_escape(class));
+        for (s, (_, values)) in series.iter().enumerate() {
+            let v = values.get(c).copied().unwrap_or(f64::NAN);
+            if !v.is_finite() {
+                continue;
+            }
+            let (x, y) = (x0 + s as f64 * bar, y_of(v.min(max)));
+            let col = COLOURS[s % COLOURS.len()];
+            let _ = writeln!(svg, r#"<rect x="{x:.1}" y="{y:.1}" width="{:.1}" height="{:.1}" fill="rgb({},{},{})"/>"#, bar * 0.95, h - bottom - y, col[0], col[1], col[2]);
+            for py in y as u32..(h - bottom) as u32 {
+                for px in x as u32..(x + bar * 0.95) as u32 {
+                    png.put_pixel(px, py, Rgb(col));
+                }
+            }
+        }
+    }
+    for (s, (name, _)) in series.iter().enumerate() {
+        let col = COLOURS[s % COLOURS.len()];
+        let x = left + s as f64 * 140.0;
+        let _ = writeln!(svg, r#"<rect x="{x}" y="{}" width="12" height="12" fill="rgb({},{},{})"/><text x="{}" y="{}">{}</text>"#, h - 24.0, col[0], col[1], col[2], x + 16.0, h - 14.0, xml_escape(name));
+    }
+    svg.push_str("</svg>\n");
+    btf_io::write_atomic(svg_path, svg.as_bytes())?;
+    save_png(png_path, &png).map_err(|e| Error::Figure { path: png_path.display().to_string(), what: e.to_string() })
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}

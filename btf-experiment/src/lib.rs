@@ -1,0 +1,65 @@
+//! The paper's experiment (den Brok et al., Tables 1 and 2, figures 3b and 4) on a material
+//! database: per class, fit an ABRDF and an ABTF cluster model on the training materials,
+//! choose the parabolic-map and the optimised (Algorithm 1) samplings, simulate the sparse
+//! measurement of the held-out material, reconstruct it, and report projection and
+//! reconstruction errors, times and peak memory.
+//!
+//! Key design decision: a [`Preset`] fixes every size of the experiment (crop, angular
+//! sampling, basis sizes, budgets), so a run is reproducible from its name and seed; the
+//! scales are chosen so that `quick` runs in minutes on a laptop and `paper` is the
+//! paper's own scale. This crate only orchestrates: the numerics live in `btf-model`,
+//! `btf-sampling` and `btf-recon`, and it never prints (results are returned and written
+//! as files).
+
+mod figures;
+mod preset;
+mod report;
+mod run;
+mod stage;
+
+pub use figures::{plot_errors, plot_samples, render_comparison};
+pub use preset::{PAPER_TABLE1, PAPER_TABLE2, Preset};
+pub use report::{write_report, ExperimentReport};
+pub use run::{ClassResult, MemorySource, SamplingResult, run_class, run_experiment};
+pub use stage::{StageStat, Stopwatch};
+
+/// Errors of an experiment run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// File or data problem.
+    #[error(transparent)]
+    Io(#[from] btf_io::Error),
+    /// Database generation failed.
+    #[error(transparent)]
+    Synth(#[from] btf_synth::Error),
+    /// Fitting failed.
+    #[error(transparent)]
+    Model(#[from] btf_model::Error),
+    /// Sampling failed.
+    #[error(transparent)]
+    Sampling(#[from] btf_sampling::Error),
+    /// Reconstruction failed.
+    #[error(transparent)]
+    Recon(#[from] btf_recon::Error),
+    /// Rendering failed.
+    #[error(transparent)]
+    Render(#[from] btf_render::Error),
+    /// A figure could not be drawn.
+    #[error("figure {path}: {what}")]
+    Figure {
+        /// The figure file.
+        path: String,
+        /// What went wrong.
+        what: String,
+    },
+    /// The run was stopped through the progress sink.
+    #[error("stopped")]
+    Stopped,
+    /// A preset or argument problem.
+    #[error("{0}")]
+    Parameter(String),
+}
+
+/// Result type of this crate.
+pub type Result<T> = std::result::Result<T, Error>;

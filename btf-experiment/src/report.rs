@@ -1,0 +1,261 @@
+//! The report of a run: markdown tables beside the paper's numbers, CSV, JSON, figures.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use btf_io::Sampling;
+use serde::Serialize;
+
+use crate::{ClassResult, PAPER_TABLE1, PAPER_TABLE2, Preset, Result, StageStat, figures};
+
+/// Everything a run produced, as written to `results.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ExperimentReport {
+    /// The preset, with every size.
+    pub preset: Preset,
+    /// Tool version.
+    pub tool_version: String,
+    /// Git revision of the sources, when the caller knows it.
+    pub git_revision: Option<String>,
+    /// Machine description (cores, memory, CPU model) as the caller gathered it.
+    pub machine: String,
+    /// Per-class results.
+    pub classes: Vec<ClassResult>,
+    /// Total wall time in seconds.
+    pub seconds: f64,
+}
+
+fn pct(v: f64) -> String {
+    if v.is_finite() { format!("{:.1}", 100.0 * v) } else { "–".into() }
+}
+
+fn paper1(class: &str) -> Option<[f64; 8]> {
+    PAPER_TABLE1.iter().find(|(c, _)| *c == class).map(|(_, v)| *v)
+}
+
+fn paper2(class: &str) -> Option<[f64; 6]> {
+    PAPER_TABLE2.iter().find(|(c, _)| *c == class).map(|(_, v)| *v)
+}
+
+impl ExperimentReport {
+    /// Table 1 as markdown: this run's log Y projection errors (%), the paper's in brackets
+    /// where the column corresponds (same position in the list of basis sizes).
+    pub fn table1_markdown(&self) -> String {
+        let p = &self.preset;
+        let mut s = String::new();
+        let _ = write!(s, "| class | own rank {} |", p.own_rank);
+        for k in &p.abrdf_table1 {
+            let _ = write!(s, " ABRDF {k} |");
+        }
+        for k in &p.abtf_table1 {
+            let _ = write!(s, " ABTF {k} |");
+        }
+        s.push('\n');
+        s.push_str(&"|---".repeat(1 + 1 + p.abrdf_table1.len() + p.abtf_table1.len()));
+        s.push_str("|\n");
+        for c in &self.classes {
+            let paper = paper1(&c.class);
+            let bracket = |i: usize| paper.map_or(String::new(), |v| format!(" ({:.1})", v[i]));
+            let _ = write!(s, "| {} | {}{} |", c.class, pct(c.own_projection), bracket(0));
+            let na = c.abrdf_projection.len();
+            for (i, (_, e)) in c.abrdf_projection.iter().enumerate() {
+                // Align the largest sizes with the paper's largest (… 1024, 2048).
+                let paper_col = 5usize.checked_sub(na - 1 - i).filter(|&j| j >= 1);
+                let _ = write!(s, " {}{} |", pct(*e), paper_col.map_or(String::new(), bracket));
+            }
+            let nb = c.abtf_projection.len();
+            for (i, (_, e)) in c.abtf_projection.iter().enumerate() {
+                let paper_col = 7usize.checked_sub(nb - 1 - i).filter(|&j| j >= 6);
+                let _ = write!(s, " {}{} |", pct(*e), paper_col.map_or(String::new(), bracket));
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    /// Table 2 as markdown (log Y, %), the paper's numbers in brackets, and the ratios the
+    /// paper's claims are about.
+    pub fn table2_markdown(&self) -> String {
+        let mut s = String::from(
+            "| class | ABRDF proj | pmap | optimised | pmap ÷ proj | ABTF proj | pmap | optimised | pmap ÷ proj |\n|---|---|---|---|---|---|---|---|---|\n",
+        );
+        for c in &self.classes {
+            let paper = paper2(&c.class);
+            let b = |i: usize| paper.map_or(String::new(), |v| format!(" ({:.1})", v[i]));
+            let e = |r: &[crate::SamplingResult], i: usize| r.get(i).map_or(f64::NAN, |x| x.reconstruction_error[0]);
+            let (ap, ao) = (e(&c.abrdf_samplings, 0), e(&c.abrdf_samplings, 1));
+            let (bp, bo) = (e(&c.abtf_samplings, 0), e(&c.abtf_samplings, 1));
+            let _ = writeln!(
+                s,
+                "| {} | {}{} | {}{} | {}{} | {:.1}× | {}{} | {}{} | {}{} | {:.1}× |",
+                c.class,
+                pct(c.abrdf_proj[0]), b(0), pct(ap), b(1), pct(ao), b(2), ap / c.abrdf_proj[0],
+                pct(c.abtf_proj[0]), b(3), pct(bp), b(4), pct(bo), b(5), bp / c.abtf_proj[0],
+            );
+        }
+        s
+    }
+
+    /// A short fixed-width summary (the CLI prints it on stdout).
+    pub fn summary(&self) -> String {
+        let mut s = String::from("class       ABRDF proj  pmap   opt  | ABTF proj  pmap   opt   (log Y, %)\n");
+        for c in &self.classes {
+            let e = |r: &[crate::SamplingResult], i: usize| r.get(i).map_or(f64::NAN, |x| x.reconstruction_error[0]);
+            let _ = writeln!(
+                s,
+                "{:<11} {:>9} {:>6} {:>5}  | {:>9} {:>5} {:>5}",
+                c.class,
+                pct(c.abrdf_proj[0]),
+                pct(e(&c.abrdf_samplings, 0)),
+                pct(e(&c.abrdf_samplings, 1)),
+                pct(c.abtf_proj[0]),
+                pct(e(&c.abtf_samplings, 0)),
+                pct(e(&c.abtf_samplings, 1)),
+            );
+        }
+        s
+    }
+
+    fn stages(&self) -> Vec<&StageStat> {
+        self.classes.iter().flat_map(|c| c.stages.iter()).collect()
+    }
+
+    /// The whole report as markdown.
+    pub fn markdown(&self) -> String {
+        let p = &self.preset;
+        let mut s = String::new();
+        let _ = writeln!(s, "# sparse-btf: the paper's experiment, preset `{}`\n", p.name);
+        let _ = writeln!(
+            s,
+            "Built-in procedural database, {}×{} texels, sampling `{}` for lights and views, seed {}; held-out material `…12` of each class, models fitted on `…01`–`…11`.",
+            p.size, p.size, p.sampling, p.seed
+        );
+        let _ = writeln!(
+            s,
+            "ABRDF: {:?} components per material, {} kept; ABTF: {}×{} patches, {:?} per material, {} kept. Parabolic map `pmap{}`; Algorithm 1 with {} proposals at the same pair count.\n",
+            p.abrdf_components, p.abrdf_keep, p.patch, p.patch, p.abtf_components, p.abtf_keep, p.pmap_grid, p.alg1_steps
+        );
+        let _ = writeln!(
+            s,
+            "Tool {}; git {}; machine: {}; total {:.0} s.\n",
+            self.tool_version,
+            self.git_revision.as_deref().unwrap_or("unknown"),
+            self.machine,
+            self.seconds
+        );
+        s.push_str("## Table 1: projection errors (log Y, %; the paper's UBO2014 numbers in brackets)\n\n");
+        s.push_str("Basis sizes scale with the preset; brackets align this run's largest bases with the paper's largest (ABRDF 2048, ABTF 2048).\n\n");
+        s.push_str(&self.table1_markdown());
+        let _ = writeln!(
+            s,
+            "\n## Table 2: reconstruction errors (log Y, %; paper in brackets)\n\nABRDF with {} basis vectors, ABTF with {}; samples per material: see below.\n",
+            self.classes.first().map_or(0, |c| c.table2_k[0]),
+            self.classes.first().map_or(0, |c| c.table2_k[1])
+        );
+        s.push_str(&self.table2_markdown());
+        s.push_str("\nSample sets (pairs, distinct lights, distinct cameras, κ for the log Y basis):\n\n| class | model | strategy | pairs | lights | cameras | κ | PSNR dB |\n|---|---|---|---|---|---|---|---|\n");
+        for c in &self.classes {
+            for (model, list) in [("ABRDF", &c.abrdf_samplings), ("ABTF", &c.abtf_samplings)] {
+                for r in list {
+                    let _ = writeln!(
+                        s,
+                        "| {} | {model} | {} | {} | {} | {} | {:.3e} | {:.1} |",
+                        c.class, r.strategy, r.pairs, r.lights, r.views, r.kappa, r.psnr_rgb
+                    );
+                }
+            }
+        }
+        s.push_str("\n## Figures\n\n");
+        s.push_str("- `figures/table2.svg|png`: Table 2 as bars.\n- `figures/<class>-samples-<model>-<strategy>.png`: figure 3b, lights (left) and views (right) on the parabolic disk, marker size by use.\n- `figures/<class>-figure4.png`: renderings on a sphere: truth, ABRDF pmap, ABRDF optimised, ABTF pmap, ABTF optimised; `<class>-<label>-diff20.png`: 20× absolute difference of one texture.\n\n");
+        if let Some(c) = self.classes.first() {
+            let _ = writeln!(s, "![figure 4, {}](figures/{}-figure4.png)\n", c.class, c.class);
+        }
+        s.push_str("![Table 2](figures/table2.png)\n\n## Time and peak memory per stage\n\n| stage | seconds | peak MiB |\n|---|---|---|\n");
+        for st in self.stages() {
+            let _ = writeln!(
+                s,
+                "| {} | {:.2} | {} |",
+                st.stage,
+                st.seconds,
+                st.peak_mib.map_or("–".into(), |m| format!("{m:.0}"))
+            );
+        }
+        s
+    }
+
+    fn csv_table1(&self) -> String {
+        let mut s = String::from("class,basis,k,log_y_projection_error\n");
+        for c in &self.classes {
+            let _ = writeln!(s, "{},own,{},{}", c.class, self.preset.own_rank, c.own_projection);
+            for (k, e) in &c.abrdf_projection {
+                let _ = writeln!(s, "{},abrdf,{k},{e}", c.class);
+            }
+            for (k, e) in &c.abtf_projection {
+                let _ = writeln!(s, "{},abtf,{k},{e}", c.class);
+            }
+        }
+        s
+    }
+
+    fn csv_table2(&self) -> String {
+        let mut s = String::from("class,model,strategy,pairs,lights,cameras,kappa,log_y,u_over_y,v_over_y,psnr_rgb\n");
+        for c in &self.classes {
+            for (model, proj, list) in
+                [("abrdf", c.abrdf_proj, &c.abrdf_samplings), ("abtf", c.abtf_proj, &c.abtf_samplings)]
+            {
+                let _ = writeln!(s, "{},{model},projection,,,,,{},{},{},", c.class, proj[0], proj[1], proj[2]);
+                for r in list {
+                    let e = r.reconstruction_error;
+                    let _ = writeln!(
+                        s,
+                        "{},{model},{},{},{},{},{},{},{},{},{}",
+                        c.class, r.strategy, r.pairs, r.lights, r.views, r.kappa, e[0], e[1], e[2], r.psnr_rgb
+                    );
+                }
+            }
+        }
+        s
+    }
+}
+
+/// Writes `report.md`, `results.json`, `table1.csv`, `table2.csv` and the figures into
+/// `dir` (figure-4 renderings are written during the run, see [`crate::run_class`]).
+pub fn write_report(dir: &Path, report: &ExperimentReport) -> Result<()> {
+    let figures_dir = dir.join("figures");
+    std::fs::create_dir_all(&figures_dir).map_err(|e| btf_io::Error::io(&figures_dir, e))?;
+    let sampling = Sampling::by_name(&report.preset.sampling);
+    for c in &report.classes {
+        for (model, list) in [("abrdf", &c.abrdf_samplings), ("abtf", &c.abtf_samplings)] {
+            for r in list {
+                if let (Some(set), Some(s)) = (&r.set, &sampling) {
+                    let path = figures_dir.join(format!("{}-samples-{model}-{}.png", c.class, r.strategy));
+                    figures::plot_samples(&path, set, s, s)?;
+                }
+            }
+        }
+    }
+    let classes: Vec<String> = report.classes.iter().map(|c| c.class.clone()).collect();
+    let col = |f: &dyn Fn(&ClassResult) -> f64| -> Vec<f64> { report.classes.iter().map(|c| 100.0 * f(c)).collect() };
+    let e = |r: &[crate::SamplingResult], i: usize| r.get(i).map_or(f64::NAN, |x| x.reconstruction_error[0]);
+    let series = vec![
+        ("ABRDF proj".to_string(), col(&|c| c.abrdf_proj[0])),
+        ("ABRDF pmap".to_string(), col(&|c| e(&c.abrdf_samplings, 0))),
+        ("ABRDF optimised".to_string(), col(&|c| e(&c.abrdf_samplings, 1))),
+        ("ABTF proj".to_string(), col(&|c| c.abtf_proj[0])),
+        ("ABTF pmap".to_string(), col(&|c| e(&c.abtf_samplings, 0))),
+        ("ABTF optimised".to_string(), col(&|c| e(&c.abtf_samplings, 1))),
+    ];
+    figures::plot_errors(
+        &figures_dir.join("table2.svg"),
+        &figures_dir.join("table2.png"),
+        "Reconstruction error, log Y (%)",
+        &classes,
+        &series,
+    )?;
+    btf_io::write_atomic(&dir.join("table1.csv"), report.csv_table1().as_bytes())?;
+    btf_io::write_atomic(&dir.join("table2.csv"), report.csv_table2().as_bytes())?;
+    let json = serde_json::to_string_pretty(report).map_err(|e| crate::Error::Parameter(e.to_string()))?;
+    btf_io::write_atomic(&dir.join("results.json"), json.as_bytes())?;
+    btf_io::write_atomic(&dir.join("report.md"), report.markdown().as_bytes())?;
+    Ok(())
+}

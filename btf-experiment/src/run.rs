@@ -1,0 +1,295 @@
+//! One class at a time: database, models, samplings, reconstructions, errors.
+
+use std::path::Path;
+
+use btf_color::ModelChannel;
+use btf_io::{Btf, Flow, MaterialSource, Progress, Sampling};
+use btf_model::{
+    ChannelModel, ClusterFitParams, ClusterModel, FitOutcome, Fitter, LinearModel, ModelKind,
+    fit_cluster,
+};
+use btf_recon::{ChannelModels, ReconParams, channel_errors, evaluate, project_model11};
+use btf_sampling::{Budget, SampleSet, StrategyParams, strategy_by_name};
+use btf_synth::{Class, ClassSource, MaterialSpec, SynthOptions};
+use serde::Serialize;
+
+use crate::{Error, Preset, Result, StageStat, Stopwatch, figures};
+
+/// Materials held in memory: generated once, used by both the ABRDF and the ABTF fit.
+#[derive(Debug, Clone)]
+pub struct MemorySource {
+    names: Vec<String>,
+    materials: Vec<Btf>,
+}
+
+impl MemorySource {
+    /// Generates every material of `source` now.
+    pub fn generate(source: &dyn MaterialSource, progress: &dyn Progress) -> Result<Self> {
+        progress.begin("synth", source.len() as u64);
+        let mut names = Vec::new();
+        let mut materials = Vec::new();
+        for i in 0..source.len() {
+            names.push(source.name(i));
+            materials.push(source.load(i)?);
+            if progress.advance(1) == Flow::Stop {
+                progress.finish();
+                return Err(Error::Stopped);
+            }
+        }
+        progress.finish();
+        Ok(MemorySource { names, materials })
+    }
+}
+
+impl MaterialSource for MemorySource {
+    fn len(&self) -> usize {
+        self.materials.len()
+    }
+    fn name(&self, index: usize) -> String {
+        self.names[index].clone()
+    }
+    fn load(&self, index: usize) -> btf_io::Result<Btf> {
+        Ok(self.materials[index].clone())
+    }
+}
+
+/// Errors of one sampling of one model on the held-out material.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SamplingResult {
+    /// Strategy name (`pmap5`, `alg1`, …).
+    pub strategy: String,
+    /// Number of direction pairs measured.
+    pub pairs: usize,
+    /// Distinct lights and cameras (dome shots and cameras).
+    pub lights: usize,
+    /// Distinct cameras.
+    pub views: usize,
+    /// κ of the sample set for the log Y basis.
+    pub kappa: f64,
+    /// Relative reconstruction error per channel (log Y, U/Y, V/Y).
+    pub reconstruction_error: [f64; 3],
+    /// RGB PSNR in dB.
+    pub psnr_rgb: f64,
+    /// The pairs, for figure 3b.
+    #[serde(skip)]
+    pub set: Option<SampleSet>,
+}
+
+/// Everything measured for one class.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClassResult {
+    /// Class id.
+    pub class: String,
+    /// Table 1: projection error (log Y) of the held-out material on its own rank-`own_rank`
+    /// factorisation.
+    pub own_projection: f64,
+    /// Table 1: `(k, log Y projection error)` for the ABRDF bases.
+    pub abrdf_projection: Vec<(usize, f64)>,
+    /// Table 1: `(k, log Y projection error)` for the ABTF bases.
+    pub abtf_projection: Vec<(usize, f64)>,
+    /// Table 2: ABRDF model with `abrdf_table2` vectors: projection error per channel.
+    pub abrdf_proj: [f64; 3],
+    /// Table 2: ABRDF reconstructions (pmap, optimised).
+    pub abrdf_samplings: Vec<SamplingResult>,
+    /// Table 2: ABTF projection error per channel.
+    pub abtf_proj: [f64; 3],
+    /// Table 2: ABTF reconstructions (pmap, optimised).
+    pub abtf_samplings: Vec<SamplingResult>,
+    /// ABRDF and ABTF basis sizes actually used in Table 2 (clamped by the data).
+    pub table2_k: [usize; 2],
+    /// Stages of this class.
+    pub stages: Vec<StageStat>,
+}
+
+fn fit(
+    source: &dyn MaterialSource,
+    kind: ModelKind,
+    components: [usize; 3],
+    keep: usize,
+    seed: u64,
+    progress: &dyn Progress,
+) -> Result<ClusterModel> {
+    let params = ClusterFitParams {
+        kind,
+        components,
+        keep,
+        fitter: Fitter::default(),
+        seed,
+        mean: false,
+        checkpoint_dir: None,
+    };
+    match fit_cluster(source, &params, progress)? {
+        FitOutcome::Done(model) => Ok(model),
+        FitOutcome::Stopped { .. } => Err(Error::Stopped),
+    }
+}
+
+/// The model's three channels truncated to `k` vectors (each clamped to what it has).
+fn truncated(model: &ClusterModel, k: usize) -> [ChannelModel; 3] {
+    ModelChannel::ALL.map(|c| {
+        let mut m = model.channel(c).clone();
+        m.truncate(k);
+        m
+    })
+}
+
+fn refs(models: &[ChannelModel; 3]) -> ChannelModels<'_> {
+    [&models[0] as &dyn LinearModel, &models[1], &models[2]]
+}
+
+fn projection(models: &[ChannelModel; 3], test11: &Btf, progress: &dyn Progress) -> Result<[f64; 3]> {
+    let proj = project_model11(&refs(models), test11, ReconParams::default().batch_bytes, progress)?;
+    Ok(channel_errors(test11, &proj)?.to_array())
+}
+
+/// Projection error of the held-out log Y channel on its own rank-`k` SVD (Table 1 "FMF").
+fn own_projection(test11: &Btf, k: usize, seed: u64) -> Result<f64> {
+    let data = test11.channel_matrix(ModelChannel::LogY.index());
+    let space = Fitter::default().fit(data, k, seed)?;
+    Ok(space.projection_error(data)?)
+}
+
+struct Reconstructed {
+    result: SamplingResult,
+    btf: Btf,
+}
+
+fn reconstruct(
+    models: &[ChannelModel; 3],
+    test: &Btf,
+    set: SampleSet,
+    progress: &dyn Progress,
+) -> Result<Reconstructed> {
+    let (eval, btf) = evaluate(&refs(models), test, &set.pairs, None, &ReconParams::default(), progress)?;
+    let cost = set.cost();
+    Ok(Reconstructed {
+        result: SamplingResult {
+            strategy: set.strategy.clone(),
+            pairs: cost.pairs,
+            lights: cost.lights,
+            views: cost.cameras,
+            kappa: set.kappa,
+            reconstruction_error: eval.reconstruction_error.to_array(),
+            psnr_rgb: eval.psnr_rgb,
+            set: Some(set),
+        },
+        btf,
+    })
+}
+
+/// Runs the experiment for one class. With `figures_dir`, writes the class's figure-4
+/// renderings and difference images there.
+pub fn run_class(
+    class: Class,
+    preset: &Preset,
+    figures_dir: Option<&Path>,
+    progress: &dyn Progress,
+) -> Result<ClassResult> {
+    let sampling = Sampling::by_name(&preset.sampling)
+        .ok_or_else(|| Error::Parameter(format!("unknown sampling {:?}", preset.sampling)))?;
+    let id = class.id();
+    let mut clock = Stopwatch::new();
+    let options = SynthOptions::default();
+
+    let train = ClassSource::training(class, preset.size, sampling.clone(), sampling.clone())
+        .with_seed(preset.seed);
+    let train = clock.stage(format!("{id}/synth"), || MemorySource::generate(&train, progress))?;
+    let spec = MaterialSpec { class, index: 12, size: preset.size, seed: preset.seed };
+    let test = clock.stage(format!("{id}/synth-test"), || {
+        btf_synth::generate(&spec, &sampling, &sampling, &options, progress)
+    })?;
+    let mut test11 = test.clone();
+    test11.encode_model11()?;
+
+    let abrdf = clock.stage(format!("{id}/fit-abrdf"), || {
+        fit(&train, ModelKind::Abrdf, preset.abrdf_components, preset.abrdf_keep, preset.seed, progress)
+    })?;
+    let abtf = clock.stage(format!("{id}/fit-abtf"), || {
+        fit(
+            &train,
+            ModelKind::Abtf { patch: preset.patch },
+            preset.abtf_components,
+            preset.abtf_keep,
+            preset.seed,
+            progress,
+        )
+    })?;
+    drop(train);
+
+    // Table 1.
+    let (own_projection, abrdf_projection, abtf_projection) =
+        clock.stage(format!("{id}/table1"), || -> Result<_> {
+            let own = own_projection(&test11, preset.own_rank, preset.seed)?;
+            let mut a = Vec::new();
+            for &k in &preset.abrdf_table1 {
+                a.push((k, projection(&truncated(&abrdf, k), &test11, progress)?[0]));
+            }
+            let mut b = Vec::new();
+            for &k in &preset.abtf_table1 {
+                b.push((k, projection(&truncated(&abtf, k), &test11, progress)?[0]));
+            }
+            Ok((own, a, b))
+        })?;
+
+    // Table 2.
+    let abrdf2 = truncated(&abrdf, preset.abrdf_table2);
+    let abtf2 = truncated(&abtf, preset.abtf_keep);
+    let table2_k = [abrdf2[0].components(), abtf2[0].components()];
+    let abrdf_proj = projection(&abrdf2, &test11, progress)?;
+    let abtf_proj = projection(&abtf2, &test11, progress)?;
+    let pmap = format!("pmap{}", preset.pmap_grid);
+    let params = StrategyParams { steps: Some(preset.alg1_steps), patience: None };
+    let mut outputs: Vec<(String, Btf)> = Vec::new();
+    let mut run_model = |label: &str, models: &[ChannelModel; 3]| -> Result<Vec<SamplingResult>> {
+        let log_y: &dyn LinearModel = &models[0];
+        let pmap_set = clock.stage(format!("{id}/sample-{label}-{pmap}"), || {
+            strategy_by_name(&pmap, &params)?.select(log_y, &Budget::default(), preset.seed, progress)
+        })?;
+        let budget = Budget::pairs(pmap_set.pairs.len());
+        let opt_set = clock.stage(format!("{id}/sample-{label}-alg1"), || {
+            strategy_by_name("alg1", &params)?.select(log_y, &budget, preset.seed, progress)
+        })?;
+        let mut results = Vec::new();
+        for set in [pmap_set, opt_set] {
+            let name = set.strategy.clone();
+            let rec = clock.stage(format!("{id}/reconstruct-{label}-{name}"), || {
+                reconstruct(models, &test, set, progress)
+            })?;
+            outputs.push((format!("{label}-{name}"), rec.btf));
+            results.push(rec.result);
+        }
+        Ok(results)
+    };
+    let abrdf_samplings = run_model("abrdf", &abrdf2)?;
+    let abtf_samplings = run_model("abtf", &abtf2)?;
+
+    if let Some(dir) = figures_dir
+        && preset.render_size > 0
+    {
+        clock.stage(format!("{id}/figures"), || {
+            figures::render_comparison(dir, id, &test, &outputs, preset.render_size, progress)
+        })?;
+    }
+
+    Ok(ClassResult {
+        class: id.to_string(),
+        own_projection,
+        abrdf_projection,
+        abtf_projection,
+        abrdf_proj,
+        abrdf_samplings,
+        abtf_proj,
+        abtf_samplings,
+        table2_k,
+        stages: clock.into_stats(),
+    })
+}
+
+/// Runs every class of the preset, in order.
+pub fn run_experiment(
+    preset: &Preset,
+    figures_dir: Option<&Path>,
+    progress: &dyn Progress,
+) -> Result<Vec<ClassResult>> {
+    preset.classes.iter().map(|&c| run_class(c, preset, figures_dir, progress)).collect()
+}
