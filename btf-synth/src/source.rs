@@ -1,0 +1,102 @@
+//! The database as a stream: materials of a class generated one at a time on demand.
+
+use btf_io::{Btf, MaterialSource, NoProgress, Sampling};
+
+use crate::{Class, MaterialSpec, SynthOptions, generate};
+
+/// Materials of one class, generated on demand through [`btf_io::MaterialSource`], so that
+/// fitting code never needs the database on disk.
+///
+/// ```
+/// use btf_io::{MaterialSource, Sampling};
+/// use btf_synth::{Class, ClassSource};
+/// let hemi = Sampling::by_name("hemi1x4").unwrap();
+/// let train = ClassSource::training(Class::Cloth, 4, hemi.clone(), hemi);
+/// assert_eq!(train.len(), 11);
+/// assert_eq!(train.name(0), "cloth01");
+/// assert_eq!(train.load(10).unwrap().width(), 4);
+/// ```
+#[derive(Debug, Clone)]
+pub struct ClassSource {
+    /// The class.
+    pub class: Class,
+    /// Member indices (1..=12) in the order the source yields them.
+    pub indices: Vec<usize>,
+    /// Crop size in texels.
+    pub size: usize,
+    /// Light sampling.
+    pub lights: Sampling,
+    /// View sampling.
+    pub views: Sampling,
+    /// Database seed (0 is the default database).
+    pub seed: u64,
+    /// Rendering options.
+    pub options: SynthOptions,
+}
+
+impl ClassSource {
+    /// A source of the given members with default options and seed 0.
+    pub fn new(
+        class: Class,
+        indices: Vec<usize>,
+        size: usize,
+        lights: Sampling,
+        views: Sampling,
+    ) -> Self {
+        ClassSource {
+            class,
+            indices,
+            size,
+            lights,
+            views,
+            seed: 0,
+            options: SynthOptions::default(),
+        }
+    }
+
+    /// The training members `01`–`11`.
+    pub fn training(class: Class, size: usize, lights: Sampling, views: Sampling) -> Self {
+        Self::new(class, (1..=11).collect(), size, lights, views)
+    }
+
+    /// The held-out member `12` alone.
+    pub fn held_out(class: Class, size: usize, lights: Sampling, views: Sampling) -> Self {
+        Self::new(class, vec![12], size, lights, views)
+    }
+
+    /// The same source with another seed.
+    pub fn with_seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// The specification of position `i`.
+    ///
+    /// # Panics
+    /// If `i` is out of range.
+    #[track_caller]
+    pub fn spec(&self, i: usize) -> MaterialSpec {
+        MaterialSpec { class: self.class, index: self.indices[i], size: self.size, seed: self.seed }
+    }
+}
+
+impl MaterialSource for ClassSource {
+    fn len(&self) -> usize {
+        self.indices.len()
+    }
+
+    fn name(&self, index: usize) -> String {
+        self.spec(index).name()
+    }
+
+    fn load(&self, index: usize) -> btf_io::Result<Btf> {
+        let spec = self.spec(index);
+        log::info!("generating {}", spec.name());
+        generate(&spec, &self.lights, &self.views, &self.options, &NoProgress).map_err(
+            |e| match e {
+                crate::Error::Io(e) => e,
+                other => btf_io::Error::Argument(format!("{}: {other}", spec.name())),
+            },
+        )
+    }
+}
