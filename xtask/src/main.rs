@@ -1,5 +1,5 @@
 //! `cargo xtask`: a thin orchestrator over cargo and the release `btf` binary.
-//! It compiles fast (only anyhow) and works from any directory of the workspace.
+//! It compiles fast (anyhow and serde_json only) and works from any directory of the workspace.
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
 use std::path::{Path, PathBuf};
@@ -10,6 +10,7 @@ use anyhow::{Context, Result, bail};
 const TASKS: &[(&str, &str)] = &[
     ("bench [--save NAME | --baseline NAME] [FILTER]", "run the criterion benches; --save keeps a named baseline, --baseline compares against one"),
     ("ci", "run exactly what .ci/run runs (tests, fmt, clippy)"),
+    ("paper [--preset quick|medium|paper] [--classes a,b] [--seed S]", "the paper's experiment as a reproducible run under target/experiments/paper/<preset>/ (resumable)"),
 ];
 
 fn main() -> std::process::ExitCode {
@@ -34,6 +35,7 @@ fn run() -> Result<()> {
             Ok(())
         }
         Some("bench") => bench(&root, &args[1..]),
+        Some("paper") => paper(&root, &args[1..]),
         Some("ci") => {
             let status = Command::new("bash").arg(root.join(".ci/run")).current_dir(&root).status()?;
             if status.success() { Ok(()) } else { bail!(".ci/run failed ({status})") }
@@ -54,6 +56,62 @@ fn bench(root: &Path, args: &[String]) -> Result<()> {
     }
     let refs: Vec<&str> = cargo_args.iter().map(String::as_str).collect();
     cargo(root, &refs)
+}
+
+/// Builds the release `btf`, records the run's spec (preset, git revision, machine, command)
+/// and runs `btf demo` into `target/experiments/paper/<preset>/`. Finished classes are kept
+/// by `btf demo`, so an interrupted run resumes where it stopped.
+fn paper(root: &Path, args: &[String]) -> Result<()> {
+    let mut preset = "quick".to_string();
+    let mut demo_args: Vec<String> = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--preset" => preset = it.next().context("--preset needs a name")?.clone(),
+            "--classes" | "--seed" => {
+                demo_args.push(a.clone());
+                demo_args.push(it.next().with_context(|| format!("{a} needs a value"))?.clone());
+            }
+            other => bail!("unknown argument `{other}` for `cargo xtask paper`"),
+        }
+    }
+    cargo(root, &["build", "--release", "--quiet", "-p", "btf-cli"])?;
+    let out = root.join("target/experiments/paper").join(&preset);
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let revision = command_output(root, "git", &["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
+    let dirty = command_output(root, "git", &["status", "--porcelain"]).is_some_and(|s| !s.trim().is_empty());
+    let machine = format!(
+        "{} cores; {}",
+        std::thread::available_parallelism().map_or(1, |n| n.get()),
+        command_output(root, "uname", &["-srm"]).unwrap_or_default().trim()
+    );
+    let spec = serde_json::json!({
+        "preset": preset,
+        "git_revision": format!("{}{}", revision.trim(), if dirty { "-dirty" } else { "" }),
+        "machine": machine,
+        "command": format!("btf demo --preset {preset} {}", demo_args.join(" ")),
+    });
+    let spec = serde_json::to_string_pretty(&spec)? + "\n";
+    std::fs::write(out.join("spec.json"), spec).context("writing spec.json")?;
+    let btf = root.join("target/release/btf");
+    let status = Command::new(&btf)
+        .args(["demo", "--preset", &preset, "--out"])
+        .arg(&out)
+        .args(&demo_args)
+        .env("BTF_GIT_REVISION", revision.trim())
+        .current_dir(root)
+        .status()
+        .with_context(|| format!("running {}", btf.display()))?;
+    if !status.success() {
+        bail!("btf demo failed ({status}); rerun the same command to resume");
+    }
+    println!("results: {}", out.display());
+    Ok(())
+}
+
+fn command_output(root: &Path, program: &str, args: &[&str]) -> Option<String> {
+    let out = Command::new(program).args(args).current_dir(root).output().ok()?;
+    out.status.success().then(|| String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
 fn cargo(root: &Path, args: &[&str]) -> Result<()> {
