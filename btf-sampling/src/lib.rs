@@ -33,7 +33,8 @@
 
 pub mod alg1;
 mod error;
-mod fast;
+#[doc(hidden)]
+pub mod fast;
 pub mod greedy;
 pub mod pmap;
 pub mod product;

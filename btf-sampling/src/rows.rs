@@ -75,6 +75,12 @@ impl PairRows {
         &self.data[r * len..(r + 1) * len]
     }
 
+    /// All rows as one row-major `(n·p²)×k` view, row `r·p² + t` = texel `t` of pair `r`.
+    pub fn all_rows(&self) -> ArrayView2<'_, f32> {
+        ArrayView2::from_shape((self.n * self.texels, self.k), &self.data[..])
+            .unwrap_or_else(|_| unreachable!())
+    }
+
     /// The block of pair `r` as a `p²×k` view.
     pub fn block_view(&self, r: usize) -> ArrayView2<'_, f32> {
         ArrayView2::from_shape((self.texels, self.k), self.block(r))
