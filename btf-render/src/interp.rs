@@ -190,45 +190,23 @@ impl DirectionInterpolator {
         let r = self.virtual_radius;
         let cell = 2.0 * r / GRID as f64;
         let mut start = Vec::with_capacity(GRID * GRID);
+        // Walk from cell to cell: each cell centre's triangle (or, for the corner cells
+        // outside the hull, the hull triangle where the walk stops) starts the next walk.
+        let mut t = 0;
         for gy in 0..GRID {
             for gx in 0..GRID {
                 let p = [-r + (gx as f64 + 0.5) * cell, -r + (gy as f64 + 0.5) * cell];
-                // The containing triangle, or the one whose centroid is closest (cells in
-                // the corners lie outside the hull).
-                let best = (0..self.triangles.len())
-                    .min_by(|&a, &b| {
-                        self.outside_measure(a, p).total_cmp(&self.outside_measure(b, p))
-                    })
-                    .expect("a triangulation has triangles");
-                start.push(best as u32);
+                t = self.walk(t, p);
+                start.push(t as u32);
             }
         }
         start
     }
 
-    /// 0 when `p` lies in triangle `t`, otherwise a positive distance-like measure.
-    fn outside_measure(&self, t: usize, p: [f64; 2]) -> f64 {
-        let [a, b, c] = self.triangles[t].map(|v| self.points[v as usize]);
-        let inside = orient(a, b, p) >= 0.0 && orient(b, c, p) >= 0.0 && orient(c, a, p) >= 0.0;
-        if inside {
-            0.0
-        } else {
-            let g = [(a[0] + b[0] + c[0]) / 3.0, (a[1] + b[1] + c[1]) / 3.0];
-            1.0 + (g[0] - p[0]).hypot(g[1] - p[1])
-        }
-    }
-
-    /// The triangle containing the parabolic point `p` and the barycentric coordinates of
-    /// `p` in it, virtual vertices included (in the order of the triangle's vertices).
-    /// Points outside the hull get the nearest hull triangle with clamped coordinates.
-    pub fn locate(&self, p: [f64; 2]) -> (usize, [f64; 3]) {
-        let r = self.virtual_radius;
-        let cell = 2.0 * r / GRID as f64;
-        let gx = (((p[0] + r) / cell).floor().max(0.0) as usize).min(GRID - 1);
-        let gy = (((p[1] + r) / cell).floor().max(0.0) as usize).min(GRID - 1);
-        let mut t = self.grid_start[gy * GRID + gx] as usize;
-        // Visibility walk: cross the first edge that has `p` on its outer side. It terminates
-        // on a Delaunay triangulation; the step cap only guards against NaN input.
+    /// Visibility walk from triangle `t` towards `p`: cross the first edge that has `p` on
+    /// its outer side. It terminates on a Delaunay triangulation; the step cap only guards
+    /// against NaN input. Stops at a hull edge for points outside the hull.
+    fn walk(&self, mut t: usize, p: [f64; 2]) -> usize {
         let mut steps = 0;
         'walk: loop {
             let tri = self.triangles[t];
@@ -244,8 +222,19 @@ impl DirectionInterpolator {
                     }
                 }
             }
-            break;
+            return t;
         }
+    }
+
+    /// The triangle containing the parabolic point `p` and the barycentric coordinates of
+    /// `p` in it, virtual vertices included (in the order of the triangle's vertices).
+    /// Points outside the hull get the nearest hull triangle with clamped coordinates.
+    pub fn locate(&self, p: [f64; 2]) -> (usize, [f64; 3]) {
+        let r = self.virtual_radius;
+        let cell = 2.0 * r / GRID as f64;
+        let gx = (((p[0] + r) / cell).floor().max(0.0) as usize).min(GRID - 1);
+        let gy = (((p[1] + r) / cell).floor().max(0.0) as usize).min(GRID - 1);
+        let t = self.walk(self.grid_start[gy * GRID + gx] as usize, p);
         (t, self.barycentric(t, p))
     }
 
