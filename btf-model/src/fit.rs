@@ -9,8 +9,10 @@
 //! Every fitter clamps `k` to `min(rows, columns)`. All three see the data only through
 //! matrix products (EM-PCA, randomized) or one SVD (exact), never form `DDᵀ`.
 
-use btf_linalg::{matmul, orthonormalize, symmetric_eigen, thin_svd, truncated_svd_randomized};
-use ndarray::{Array1, Array2, ArrayView2, ShapeBuilder, Zip, s};
+use btf_linalg::{
+    matmul, matmul_into, orthonormalize, symmetric_eigen, thin_svd, truncated_svd_randomized,
+};
+use ndarray::{Array1, Array2, ArrayView2, Axis, ShapeBuilder, Zip, s};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -27,20 +29,23 @@ use crate::{EigenSpace, Error, Result};
 /// M-step  U = D Cᵀ (CCᵀ)⁻¹        (n×k)
 /// ```
 ///
-/// with the `k×k` inverses in f64 (symmetric eigendecomposition, eigenvalues below the
-/// rounding level dropped, so rank-deficient data do not break it), then orthonormalise
-/// `U` and take the SVD of the small `QᵀD` for the basis and the singular values.
+/// with the `k×k` Gram matrices and their inverses in f64 (symmetric eigendecomposition,
+/// eigenvalues below the rounding level dropped, so rank-deficient data do not break it),
+/// then orthonormalise `U` and take the SVD of the small `QᵀD` for the basis and the
+/// singular values.
 ///
-/// **Stopping rule**: the E-step gives the captured energy `E = tr(CᵀUᵀD) = ‖UUᵀD‖²` for
-/// free; the iteration stops when one step raises it by at most `tolerance` times the
-/// residual energy `‖D‖² − E` (the squared projection error, which is what the fit is judged
-/// by), or after `max_iterations` M-steps.
+/// **Stopping rule**: after each E-step the squared relative projection error
+/// `‖D_S − U C_S‖² / ‖D_S‖²` of a fixed subset `S` of columns (every `⌈m/256⌉`-th, so
+/// 256–511 of them, or all) is computed in f64; the iteration stops when one M-step lowered
+/// it by at most `tolerance` times its value, or after `max_iterations` M-steps. (The
+/// captured energy `tr(CᵀUᵀD)` would come for free, but for uncentred data it is
+/// `‖D‖²(1 − ε²)` with `ε²` ~ 1e-5: its f32 rounding swamps the changes the rule must see.)
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EmPcaParams {
     /// Most M-steps (default 50).
     pub max_iterations: usize,
-    /// Relative decrease of the residual energy below which the iteration stops
-    /// (default `1e-3`: the squared projection error moves by less than 0.1 % per step).
+    /// Relative decrease of the (subset's) squared projection error below which the
+    /// iteration stops (default `1e-3`: it moved by less than 0.1 % in the last step).
     pub tolerance: f64,
 }
 
@@ -57,7 +62,8 @@ pub struct EmPcaReport {
     pub iterations: usize,
     /// Whether the stopping rule fired (otherwise `max_iterations` was reached).
     pub converged: bool,
-    /// The relative projection error `√((‖D‖² − E)/‖D‖²)` of the final basis.
+    /// The relative projection error of the final basis on the monitored column subset
+    /// (all columns when `m ≤ 256`), computed in f64.
     pub projection_error: f64,
 }
 
@@ -107,16 +113,28 @@ impl EmPcaParams {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let start = Array2::<f32>::from_shape_simple_fn((n, k).f(), || rng.sample(StandardNormal));
         let mut u = orthonormalize(start.view());
+        // The monitored columns, in f64.
+        let stride = m.div_ceil(256).max(1);
+        let subset: Vec<usize> = (0..m).step_by(stride).collect();
+        let ds = to_column_major(data.select(Axis(1), &subset).view()).mapv(f64::from);
+        let ds_norm2: f64 = ds.iter().map(|x| x * x).sum();
         let mut previous: Option<f64> = None;
         let (mut iterations, mut converged) = (0, false);
+        let mut last: f64;
         loop {
             // E-step.
-            let p = matmul(u.t(), data).mapv(f64::from);
-            let g = matmul(u.t(), u.view()).mapv(f64::from);
-            let c = matmul(spd_pinv(g, f64::from(f32::EPSILON) * k as f64)?.view(), p.view());
-            let energy = Zip::from(&c).and(&p).fold(0.0f64, |acc, &a, &b| acc + a * b);
+            let u64 = u.mapv(f64::from);
+            let ginv = spd_pinv(matmul(u64.t(), u64.view()), f64::EPSILON * k as f64)?;
+            let c = matmul(ginv.view(), matmul(u.t(), data).mapv(f64::from).view());
+            // Stopping rule on the subset, all in f64.
+            let cs = matmul(ginv.view(), matmul(u64.t(), ds.view()).view());
+            let mut rs = ds.clone();
+            matmul_into(-1.0, u64.view(), cs.view(), 1.0, rs.view_mut());
+            let err2 =
+                if ds_norm2 > 0.0 { rs.iter().map(|x| x * x).sum::<f64>() / ds_norm2 } else { 0.0 };
+            last = err2;
             if let Some(prev) = previous
-                && energy - prev <= self.tolerance * (total - energy).max(0.0)
+                && prev - err2 <= self.tolerance * err2
             {
                 converged = true;
                 break;
@@ -124,7 +142,7 @@ impl EmPcaParams {
             if iterations == self.max_iterations {
                 break;
             }
-            previous = Some(energy);
+            previous = Some(err2);
             // M-step.
             let h = matmul(c.view(), c.t());
             let hinv = spd_pinv(h, f64::EPSILON * k as f64)?.mapv(|x| x as f32);
@@ -135,9 +153,7 @@ impl EmPcaParams {
         }
         log::debug!("EM-PCA {n}×{m} → {k}: {iterations} iterations, converged {converged}");
         let space = rayleigh_ritz(data, u.view(), m as u64)?;
-        let captured = space.energy();
-        let projection_error =
-            if total > 0.0 { ((total - captured).max(0.0) / total).sqrt() } else { 0.0 };
+        let projection_error = last.sqrt();
         Ok((space, EmPcaReport { iterations, converged, projection_error }))
     }
 }
@@ -178,7 +194,10 @@ impl RandomizedSvdParams {
 pub enum Fitter {
     /// EM-PCA (the paper's method).
     EmPca(EmPcaParams),
-    /// The exact thin SVD, truncated (ground truth; needs an `n×min(n,m)` buffer).
+    /// The exact thin SVD, truncated; computed in f64 (a copy of the data, and an
+    /// `n×min(n, m)` f64 buffer), because as ground truth it must resolve singular values
+    /// far below the f32 rounding level of the largest (uncentred BTF data span 3–4
+    /// decades).
     ExactSvd,
     /// The randomized SVD.
     RandomizedSvd(RandomizedSvdParams),
@@ -238,10 +257,14 @@ impl Fitter {
             Fitter::EmPca(p) => p.fit(data, k, seed),
             Fitter::ExactSvd => {
                 let k = clamp_k("exact SVD", data, k)?;
-                let svd = thin_svd(data)?;
-                let mut space = EigenSpace::new(svd.u, svd.s, data.ncols() as u64, None)?;
-                space.truncate(k);
-                Ok(space)
+                let svd = thin_svd(data.mapv(f64::from).view())?;
+                let basis = to_column_major(svd.u.slice(s![.., ..k])).mapv(|x| x as f32);
+                EigenSpace::new(
+                    basis,
+                    svd.s.slice(s![..k]).mapv(|x| x as f32),
+                    data.ncols() as u64,
+                    None,
+                )
             }
             Fitter::RandomizedSvd(p) => p.fit(data, k, seed),
         }

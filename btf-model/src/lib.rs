@@ -12,7 +12,9 @@
 //!   over a [`PatchGrid`];
 //! - fitters: [`Fitter`] (EM-PCA, exact SVD, randomized SVD) → [`EigenSpace`];
 //! - merging: [`EigenSpace::merge`] (Hall, Marshall & Martin 2000), [`merge_tree`],
-//!   [`TreeMerge`]; factored inputs: [`eigenspace_of_factors`].
+//!   [`TreeMerge`]; factored inputs: [`eigenspace_of_factors`];
+//! - clusters: [`fit_cluster`] (or [`fit_material`] jobs + [`merge_checkpoints`]) →
+//!   [`ClusterModel`], saved as a safetensors model file ([`ClusterModel::save`]).
 //!
 //! ```
 //! use btf_model::{EigenSpace, Fitter};
@@ -23,10 +25,19 @@
 //! assert!(model.projection_error(d.view()).unwrap() < 1e-5);
 //! ```
 
+mod cluster;
 mod data;
 mod eigen;
+mod file;
 mod fit;
 mod model;
+mod tensors;
+
+pub use cluster::{
+    CHECKPOINT_FORMAT, Checkpoint, ClusterFitParams, FitOutcome, MaterialFit, fit_cluster,
+    fit_material, merge_checkpoints,
+};
+pub use file::{ClusterModel, FORMAT_VERSION, MODEL_FORMAT, ModelInfo, keys, tool_version};
 
 pub use data::{PatchGrid, abrdf_matrix, abtf_matrix, abtf_matrix_into, patch_positions};
 pub use eigen::{

@@ -5,7 +5,7 @@ use btf_io::Sampling;
 use ndarray::{Array1, Array2, ArrayView1, ArrayView2, ShapeBuilder};
 use serde::{Deserialize, Serialize};
 
-use crate::{Error, Result};
+use crate::{EigenSpace, Error, Result};
 
 /// What a model's columns are: single texels, or p×p patches of texels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -55,6 +55,14 @@ pub trait LinearModel: Send + Sync {
     /// Singular values belonging to the basis vectors, descending (length `k`).
     fn singular_values(&self) -> ArrayView1<'_, f32>;
 
+    /// The data mean `μ` (length `n'`) for a model fitted on centred data, `None` for the
+    /// default, mean-free models (method.md §3). [`LinearModel::project`] and
+    /// [`LinearModel::reconstruct`] act on centred data: subtract `μ` before projecting and
+    /// add it after reconstructing.
+    fn mean(&self) -> Option<ArrayView1<'_, f32>> {
+        None
+    }
+
     /// Number of basis vectors `k`.
     fn components(&self) -> usize {
         self.basis().ncols()
@@ -101,6 +109,7 @@ pub struct ChannelModel {
     views: Sampling,
     basis: Array2<f32>,
     singular_values: Array1<f32>,
+    mean: Option<Array1<f32>>,
 }
 
 impl ChannelModel {
@@ -127,7 +136,57 @@ impl ChannelModel {
                 singular_values.len()
             )));
         }
-        Ok(ChannelModel { kind, channel, lights, views, basis, singular_values })
+        let basis = if basis.t().is_standard_layout() {
+            basis
+        } else {
+            crate::eigen::to_column_major(basis.view())
+        };
+        Ok(ChannelModel { kind, channel, lights, views, basis, singular_values, mean: None })
+    }
+
+    /// A model from a fitted or merged [`EigenSpace`] (its mean, if any, is kept).
+    ///
+    /// # Errors
+    /// As [`ChannelModel::new`].
+    pub fn from_eigenspace(
+        kind: ModelKind,
+        channel: ModelChannel,
+        lights: Sampling,
+        views: Sampling,
+        space: EigenSpace,
+    ) -> Result<Self> {
+        let model =
+            ChannelModel::new(kind, channel, lights, views, space.basis, space.singular_values)?;
+        match space.mean {
+            Some(mean) => model.with_mean(mean),
+            None => Ok(model),
+        }
+    }
+
+    /// The model as an [`EigenSpace`] of `samples` data columns, for merging.
+    pub fn to_eigenspace(&self, samples: u64) -> EigenSpace {
+        EigenSpace {
+            basis: self.basis.clone(),
+            singular_values: self.singular_values.clone(),
+            samples,
+            mean: self.mean.clone(),
+        }
+    }
+
+    /// Attaches the data mean of a centred fit (length `n'`).
+    ///
+    /// # Errors
+    /// [`Error::Mismatch`] for a wrong length.
+    pub fn with_mean(mut self, mean: Array1<f32>) -> Result<Self> {
+        if mean.len() != self.basis.nrows() {
+            return Err(Error::Mismatch(format!(
+                "a mean of length {} for a basis of {} rows",
+                mean.len(),
+                self.basis.nrows()
+            )));
+        }
+        self.mean = Some(mean);
+        Ok(self)
     }
 
     /// `max |UᵀU − I|`, computed in f64: how far the basis is from orthonormal.
@@ -170,5 +229,8 @@ impl LinearModel for ChannelModel {
     }
     fn singular_values(&self) -> ArrayView1<'_, f32> {
         self.singular_values.view()
+    }
+    fn mean(&self) -> Option<ArrayView1<'_, f32>> {
+        self.mean.as_ref().map(|m| m.view())
     }
 }

@@ -1,5 +1,6 @@
 //! API tests of `btf-model` (one test binary).
 
+mod cluster;
 mod common;
 mod fitters;
 mod merging;

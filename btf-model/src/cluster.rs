@@ -1,0 +1,647 @@
+//! Fitting the model of a material cluster (method.md §3): per material and channel an
+//! eigenspace, each written as a checkpoint, then a balanced tree merge.
+//!
+//! Materials stream one at a time from a [`MaterialSource`]; only one material (and, per
+//! channel, its one data matrix) is in memory, plus the `O(log N)` partial merges.
+//! Parallelism is one level only: materials are fitted one after the other and the big
+//! matrix products inside each fit use the rayon pool (btf-linalg).
+//!
+//! Three ways to run it, with the same result:
+//! - [`fit_cluster`]: everything in one process; with a checkpoint folder an interrupted
+//!   run resumes where it stopped;
+//! - [`fit_material`] per material as independent jobs (a batch scheduler's job array)
+//!   writing into one checkpoint folder, then [`merge_checkpoints`].
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use btf_color::ModelChannel;
+use btf_io::{Btf, Flow, MaterialSource, Progress, Sampling};
+use serde::{Deserialize, Serialize};
+
+use crate::file::{to_json, tool_version};
+use crate::tensors::{Tensor, TensorFile, file_error};
+use crate::{
+    ChannelModel, ClusterModel, EigenSpace, Error, Fitter, ModelKind, PatchGrid, Result, TreeMerge,
+    abrdf_matrix, abtf_matrix,
+};
+
+/// Parameters of a cluster fit. Defaults (`ClusterFitParams::default()`), from the paper:
+/// - `kind`: ABTF with 3×3 patches;
+/// - `components`: 200 for log Y, 100 each for U/Y and V/Y per material (ABRDF the same);
+/// - `keep`: 2048 components after the merge;
+/// - `fitter`: [`Fitter::default`] (the randomized SVD, see ARCHITECTURE.md);
+/// - `seed`: 0 (each material and channel gets its own seed derived from it);
+/// - `mean`: `false` (no mean subtraction, method.md §3);
+/// - `checkpoint_dir`: `None` (no checkpoints, no resume).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClusterFitParams {
+    /// ABRDF or ABTF (with patch size); ABTF fits use non-overlapping patches.
+    pub kind: ModelKind,
+    /// Components fitted per material, per channel (`ModelChannel::ALL` order).
+    pub components: [usize; 3],
+    /// Components kept after merging.
+    pub keep: usize,
+    /// The per-material fitting method.
+    pub fitter: Fitter,
+    /// Seed of all random starts and sketches.
+    pub seed: u64,
+    /// Fit centred data and merge with Hall et al.'s mean update.
+    pub mean: bool,
+    /// Where per-(material, channel) checkpoints go; not part of the recorded parameters.
+    #[serde(skip)]
+    pub checkpoint_dir: Option<PathBuf>,
+}
+
+impl Default for ClusterFitParams {
+    fn default() -> Self {
+        ClusterFitParams {
+            kind: ModelKind::Abtf { patch: 3 },
+            components: [200, 100, 100],
+            keep: 2048,
+            fitter: Fitter::default(),
+            seed: 0,
+            mean: false,
+            checkpoint_dir: None,
+        }
+    }
+}
+
+impl ClusterFitParams {
+    /// Checks the parameters once.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for zero components, `keep == 0`, patch size 0, or
+    /// invalid fitter parameters.
+    pub fn check(&self) -> Result<()> {
+        let bad = |reason: String| Err(Error::InvalidParameter { what: "cluster fit", reason });
+        if self.components.contains(&0) {
+            return bad(format!("components must be >= 1 per channel, got {:?}", self.components));
+        }
+        if self.keep == 0 {
+            return bad("keep must be >= 1".into());
+        }
+        if self.kind.patch() == 0 {
+            return bad("patch size must be >= 1".into());
+        }
+        self.fitter.check()
+    }
+
+    /// What must agree between a checkpoint and a run that reuses it.
+    fn fingerprint(&self, channel: ModelChannel) -> serde_json::Value {
+        serde_json::json!({
+            "kind": self.kind,
+            "components": self.components[channel.index()],
+            "fitter": self.fitter,
+            "seed": self.seed,
+            "mean": self.mean,
+        })
+    }
+
+    /// The seed of one material's channel: a SplitMix64 mix of the run's seed, the
+    /// material index and the channel, so shards reproduce the single-process run.
+    fn seed_for(&self, index: usize, channel: ModelChannel) -> u64 {
+        let mut z = self
+            .seed
+            .wrapping_add((index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+            .wrapping_add(channel.index() as u64 + 1);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+}
+
+/// How [`fit_cluster`] ended.
+#[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)]
+pub enum FitOutcome {
+    /// All materials fitted and merged.
+    Done(ClusterModel),
+    /// The progress sink asked to stop; every finished (material, channel) is in the
+    /// checkpoint folder (if one was given), and a rerun resumes from there.
+    Stopped {
+        /// Materials fully fitted.
+        completed: usize,
+        /// Materials in the source.
+        total: usize,
+    },
+}
+
+/// The per-material result: one eigenspace per channel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MaterialFit {
+    /// Index in the source.
+    pub index: usize,
+    /// The material's name.
+    pub name: String,
+    /// Its light sampling.
+    pub lights: Sampling,
+    /// Its view sampling.
+    pub views: Sampling,
+    /// Eigenspaces in `ModelChannel::ALL` order.
+    pub channels: [EigenSpace; 3],
+}
+
+/// One (material, channel) eigenspace on disk: a safetensors file with tensors `basis`
+/// (`[n', k]`, row-major), `singular_values` and, for centred fits, `mean`, and the run's
+/// parameters in its metadata.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checkpoint {
+    /// The material's index in the source.
+    pub index: usize,
+    /// Materials in the source (so a merge can tell whether any are missing).
+    pub total: usize,
+    /// The material's name.
+    pub material: String,
+    /// The channel.
+    pub channel: ModelChannel,
+    /// The light sampling.
+    pub lights: Sampling,
+    /// The view sampling.
+    pub views: Sampling,
+    /// The parameters of the run that wrote it (without the checkpoint folder).
+    pub params: ClusterFitParams,
+    /// The eigenspace.
+    pub space: EigenSpace,
+}
+
+/// `format` value of checkpoint files.
+pub const CHECKPOINT_FORMAT: &str = "sparse-btf-checkpoint";
+
+impl Checkpoint {
+    /// `0003-gravel04.log_y.safetensors`.
+    pub fn file_name(index: usize, material: &str, channel: ModelChannel) -> String {
+        format!("{index:04}-{material}.{}.safetensors", channel.name())
+    }
+
+    /// Writes the checkpoint into `dir` (atomically) and returns its path.
+    ///
+    /// # Errors
+    /// [`Error::Io`] if writing fails.
+    pub fn save(&self, dir: &Path) -> Result<PathBuf> {
+        let path = dir.join(Self::file_name(self.index, &self.material, self.channel));
+        let mut tensors = vec![
+            ("basis".to_string(), Tensor::Matrix(self.space.basis.view())),
+            ("singular_values".to_string(), Tensor::Vector(self.space.singular_values.view())),
+        ];
+        if let Some(mean) = &self.space.mean {
+            tensors.push(("mean".to_string(), Tensor::Vector(mean.view())));
+        }
+        let meta = std::collections::HashMap::from([
+            ("format".to_string(), CHECKPOINT_FORMAT.to_string()),
+            ("format_version".to_string(), "1".to_string()),
+            ("index".to_string(), self.index.to_string()),
+            ("total".to_string(), self.total.to_string()),
+            ("material".to_string(), self.material.clone()),
+            ("channel".to_string(), self.channel.name().to_string()),
+            ("samples".to_string(), self.space.samples.to_string()),
+            ("lights".to_string(), to_json(&self.lights)),
+            ("views".to_string(), to_json(&self.views)),
+            ("params".to_string(), to_json(&self.params)),
+            ("tool_version".to_string(), tool_version()),
+        ]);
+        crate::tensors::write(&path, tensors, meta)?;
+        Ok(path)
+    }
+
+    /// Reads a checkpoint, checking the tensor shapes against its samplings and kind.
+    ///
+    /// # Errors
+    /// [`Error::File`] for a file that is not a valid checkpoint; [`Error::Io`].
+    pub fn load(path: &Path) -> Result<Checkpoint> {
+        let (mut head, mut file) = Self::open(path)?;
+        let rows = head.params.kind.texels_per_column() * head.lights.len() * head.views.len();
+        let k = match file.shape("basis") {
+            Some(&[r, k]) if r == rows => k,
+            other => {
+                return Err(file_error(
+                    path,
+                    format!(
+                        "tensor `basis` has shape {other:?}, {rows} rows expected from the kind and samplings"
+                    ),
+                ));
+            }
+        };
+        head.space.basis = file.read_matrix("basis", rows, k)?;
+        head.space.singular_values = file.read_vector("singular_values", k)?;
+        if head.params.mean {
+            head.space.mean = Some(file.read_vector("mean", rows)?);
+        }
+        Ok(head)
+    }
+
+    /// The checkpoint's metadata, with an empty eigenspace (for planning a merge without
+    /// loading every basis).
+    ///
+    /// # Errors
+    /// As [`Checkpoint::load`].
+    pub fn load_header(path: &Path) -> Result<Checkpoint> {
+        Ok(Self::open(path)?.0)
+    }
+
+    fn open(path: &Path) -> Result<(Checkpoint, TensorFile)> {
+        let file = TensorFile::open(path)?;
+        let meta = file.metadata();
+        let get = |key: &str| -> Result<&str> {
+            meta.get(key)
+                .map(String::as_str)
+                .ok_or_else(|| file_error(path, format!("metadata key `{key}` is missing")))
+        };
+        if get("format")? != CHECKPOINT_FORMAT || get("format_version")? != "1" {
+            return Err(file_error(path, "not a sparse-btf checkpoint (format version 1)".into()));
+        }
+        let num = |key: &str| -> Result<u64> {
+            get(key)?.parse().map_err(|e| file_error(path, format!("metadata `{key}`: {e}")))
+        };
+        let json = |key: &str| -> Result<serde_json::Value> {
+            serde_json::from_str(get(key)?)
+                .map_err(|e| file_error(path, format!("metadata `{key}`: {e}")))
+        };
+        let de = |key: &str| -> Result<Sampling> {
+            serde_json::from_value(json(key)?)
+                .map_err(|e| file_error(path, format!("metadata `{key}`: {e}")))
+        };
+        let channel = ModelChannel::from_name(get("channel")?).ok_or_else(|| {
+            file_error(path, format!("unknown channel `{}`", get("channel").unwrap_or_default()))
+        })?;
+        let params: ClusterFitParams = serde_json::from_value(json("params")?)
+            .map_err(|e| file_error(path, format!("metadata `params`: {e}")))?;
+        let to_usize =
+            |v: u64| usize::try_from(v).map_err(|_| file_error(path, format!("{v} out of range")));
+        let head = Checkpoint {
+            index: to_usize(num("index")?)?,
+            total: to_usize(num("total")?)?,
+            material: get("material")?.to_string(),
+            channel,
+            lights: de("lights")?,
+            views: de("views")?,
+            params,
+            space: EigenSpace {
+                basis: ndarray::Array2::zeros((0, 0)),
+                singular_values: ndarray::Array1::zeros(0),
+                samples: num("samples")?,
+                mean: None,
+            },
+        };
+        Ok((head, file))
+    }
+}
+
+/// Fits one material (all three channels) — the independent job of a sharded fit. With a
+/// checkpoint folder, channels whose checkpoint already exists (made with the same
+/// parameters) are loaded instead of refitted, and new ones are written.
+///
+/// # Errors
+/// [`Error::Mismatch`] if the material is not three-channel RGB or colour model 11 or is
+/// too small for one patch; [`Error::File`] if an existing checkpoint was made with other
+/// parameters; errors of the source, the fitter and the file system.
+pub fn fit_material(
+    source: &dyn MaterialSource,
+    index: usize,
+    params: &ClusterFitParams,
+) -> Result<MaterialFit> {
+    params.check()?;
+    Ok(fit_material_inner(source, index, params, &mut || Flow::Continue)?.expect("never stopped"))
+}
+
+/// `None` if `after_channel` asked to stop.
+fn fit_material_inner(
+    source: &dyn MaterialSource,
+    index: usize,
+    params: &ClusterFitParams,
+    after_channel: &mut dyn FnMut() -> Flow,
+) -> Result<Option<MaterialFit>> {
+    let total = source.len();
+    if index >= total {
+        return Err(Error::InvalidParameter {
+            what: "fit_material",
+            reason: format!("material index {index}, the source has {total}"),
+        });
+    }
+    let name = source.name(index);
+    if let Some(dir) = &params.checkpoint_dir {
+        std::fs::create_dir_all(dir).map_err(|e| Error::Io(btf_io::Error::io(dir, e)))?;
+    }
+    // Existing checkpoints first.
+    let mut done: [Option<Checkpoint>; 3] = [None, None, None];
+    if let Some(dir) = &params.checkpoint_dir {
+        for c in ModelChannel::ALL {
+            let path = dir.join(Checkpoint::file_name(index, &name, c));
+            if path.exists() {
+                let ck = Checkpoint::load(&path)?;
+                if ck.params.fingerprint(c) != params.fingerprint(c)
+                    || ck.index != index
+                    || ck.total != total
+                {
+                    return Err(file_error(
+                        &path,
+                        format!(
+                            "checkpoint made with other parameters ({} of {} materials, {}); delete it or use another checkpoint folder",
+                            ck.index,
+                            ck.total,
+                            ck.params.fingerprint(c)
+                        ),
+                    ));
+                }
+                log::info!("{name}: {} loaded from checkpoint", c.name());
+                done[c.index()] = Some(ck);
+            }
+        }
+    }
+    let mut btf: Option<Btf> = None;
+    let mut samplings: Option<(Sampling, Sampling)> =
+        done.iter().flatten().next().map(|c| (c.lights.clone(), c.views.clone()));
+    let mut spaces: Vec<EigenSpace> = Vec::with_capacity(3);
+    for c in ModelChannel::ALL {
+        if let Some(ck) = done[c.index()].take() {
+            spaces.push(ck.space);
+            if after_channel() == Flow::Stop && c != ModelChannel::VOverY {
+                return Ok(None);
+            }
+            continue;
+        }
+        if btf.is_none() {
+            let t = Instant::now();
+            let mut b = source.load(index)?;
+            if !b.is_model11() {
+                if b.channel_count() != 3 {
+                    return Err(Error::Mismatch(format!(
+                        "material {name} has channels {:?}; linear RGB or colour model 11 is needed",
+                        b.channel_names()
+                    )));
+                }
+                b.encode_model11()?;
+            }
+            log::info!(
+                "{name}: loaded {}×{} texels in {:.1} s",
+                b.width(),
+                b.height(),
+                t.elapsed().as_secs_f64()
+            );
+            if let Some((l, v)) = &samplings
+                && !(l.same_directions(b.lights(), 1e-9) && v.same_directions(b.views(), 1e-9))
+            {
+                return Err(Error::Mismatch(format!(
+                    "material {name}: its samplings differ from its checkpoints'"
+                )));
+            }
+            samplings = Some((b.lights().clone(), b.views().clone()));
+            btf = Some(b);
+        }
+        let b = btf.as_ref().expect("loaded above");
+        let t = Instant::now();
+        let k = params.components[c.index()];
+        let seed = params.seed_for(index, c);
+        let space = match params.kind {
+            ModelKind::Abrdf => {
+                fit_one(&params.fitter, abrdf_matrix(b, c.index())?, k, seed, params.mean)?
+            }
+            ModelKind::Abtf { patch } => {
+                let d = abtf_matrix(b, c.index(), patch, PatchGrid::NonOverlapping)?;
+                fit_one(&params.fitter, d.view(), k, seed, params.mean)?
+            }
+        };
+        log::info!(
+            "{name}: {} → {} components of {}×{} in {:.1} s",
+            c.name(),
+            space.components(),
+            space.dim(),
+            space.samples,
+            t.elapsed().as_secs_f64()
+        );
+        if let Some(dir) = &params.checkpoint_dir {
+            let (lights, views) = samplings.clone().expect("set when loading");
+            let ck = Checkpoint {
+                index,
+                total,
+                material: name.clone(),
+                channel: c,
+                lights,
+                views,
+                params: params.clone(),
+                space,
+            };
+            ck.save(dir)?;
+            spaces.push(ck.space);
+        } else {
+            spaces.push(space);
+        }
+        if after_channel() == Flow::Stop && c != ModelChannel::VOverY {
+            return Ok(None);
+        }
+    }
+    let (lights, views) = samplings.expect("at least one channel");
+    Ok(Some(MaterialFit {
+        index,
+        name,
+        lights,
+        views,
+        channels: spaces.try_into().expect("three channels"),
+    }))
+}
+
+fn fit_one(
+    fitter: &Fitter,
+    data: ndarray::ArrayView2<'_, f32>,
+    k: usize,
+    seed: u64,
+    mean: bool,
+) -> Result<EigenSpace> {
+    if mean { fitter.fit_centered(data, k, seed) } else { fitter.fit(data, k, seed) }
+}
+
+/// Fits the model of all materials of `source`: per material and channel an eigenspace
+/// (checkpointed when `params.checkpoint_dir` is set; existing checkpoints are reused, so
+/// an interrupted fit resumes), merged along a balanced tree to `params.keep` components.
+///
+/// Progress: one task `fit` of `3·materials` units, one per (material, channel); when
+/// [`Progress::advance`] answers [`Flow::Stop`] the fit ends after that checkpoint with
+/// [`FitOutcome::Stopped`].
+///
+/// # Errors
+/// [`Error::Mismatch`] for an empty source or materials with different samplings; as
+/// [`fit_material`].
+pub fn fit_cluster(
+    source: &dyn MaterialSource,
+    params: &ClusterFitParams,
+    progress: &dyn Progress,
+) -> Result<FitOutcome> {
+    params.check()?;
+    let total = source.len();
+    if total == 0 {
+        return Err(Error::Mismatch("the material source is empty".into()));
+    }
+    if params.checkpoint_dir.is_none() {
+        log::debug!("no checkpoint folder: an interrupted fit starts again from the beginning");
+    }
+    progress.begin("fit", 3 * total as u64);
+    let mut trees: [TreeMerge; 3] = std::array::from_fn(|_| TreeMerge::new(params.keep));
+    let mut materials = Vec::with_capacity(total);
+    let mut samples = 0u64;
+    let mut samplings: Option<(Sampling, Sampling)> = None;
+    for index in 0..total {
+        let mut stop = false;
+        let fit = fit_material_inner(source, index, params, &mut || {
+            let flow = progress.advance(1);
+            stop |= flow == Flow::Stop;
+            flow
+        })?;
+        let Some(fit) = fit else {
+            progress.finish();
+            return Ok(FitOutcome::Stopped { completed: index, total });
+        };
+        match &samplings {
+            None => samplings = Some((fit.lights.clone(), fit.views.clone())),
+            Some((l, v)) => {
+                if !(l.same_directions(&fit.lights, 1e-9) && v.same_directions(&fit.views, 1e-9)) {
+                    return Err(Error::Mismatch(format!(
+                        "material {} is sampled at {}×{} directions, the first material at {}×{} (or at other directions)",
+                        fit.name,
+                        fit.lights.len(),
+                        fit.views.len(),
+                        l.len(),
+                        v.len()
+                    )));
+                }
+            }
+        }
+        samples += fit.channels[0].samples;
+        materials.push(fit.name);
+        for (tree, space) in trees.iter_mut().zip(fit.channels) {
+            tree.push(space)?;
+        }
+        if stop {
+            progress.finish();
+            return Ok(FitOutcome::Stopped { completed: index + 1, total });
+        }
+    }
+    progress.finish();
+    let (lights, views) = samplings.expect("at least one material");
+    let model = assemble(trees, params, &lights, &views, materials, samples)?;
+    Ok(FitOutcome::Done(model))
+}
+
+fn assemble(
+    trees: [TreeMerge; 3],
+    params: &ClusterFitParams,
+    lights: &Sampling,
+    views: &Sampling,
+    materials: Vec<String>,
+    samples: u64,
+) -> Result<ClusterModel> {
+    let mut channels = Vec::with_capacity(3);
+    for (c, tree) in ModelChannel::ALL.into_iter().zip(trees) {
+        let t = Instant::now();
+        let space = tree.finish()?;
+        log::info!(
+            "merged {}: {} components in {:.1} s",
+            c.name(),
+            space.components(),
+            t.elapsed().as_secs_f64()
+        );
+        channels.push(ChannelModel::from_eigenspace(
+            params.kind,
+            c,
+            lights.clone(),
+            views.clone(),
+            space,
+        )?);
+    }
+    ClusterModel::new(
+        channels.try_into().expect("three channels"),
+        materials,
+        samples,
+        serde_json::to_value(params).expect("plain data serialise"),
+    )
+}
+
+/// The final step of a sharded fit: merges every checkpoint in `dir` (as written by
+/// [`fit_material`] jobs) into the cluster model, in material order along the same tree
+/// as [`fit_cluster`], keeping `keep` components (default: the `keep` the jobs were run
+/// with). Only headers are read up front; each basis is loaded when its turn comes.
+///
+/// # Errors
+/// [`Error::Mismatch`] if no checkpoints are found, some materials or channels are
+/// missing, or the checkpoints disagree in parameters or samplings; as [`Checkpoint::load`].
+pub fn merge_checkpoints(dir: &Path, keep: Option<usize>) -> Result<ClusterModel> {
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::Io(btf_io::Error::io(dir, e)))?;
+    let mut heads = Vec::new();
+    for entry in entries {
+        let path = entry.map_err(|e| Error::Io(btf_io::Error::io(dir, e)))?.path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+        if name.ends_with(".safetensors") && !name.contains(".partial-") {
+            heads.push((Checkpoint::load_header(&path)?, path));
+        }
+    }
+    let Some((first, first_path)) = heads.first().map(|(h, p)| (h.clone(), p.clone())) else {
+        return Err(Error::Mismatch(format!(
+            "no checkpoints (*.safetensors) in {}",
+            dir.display()
+        )));
+    };
+    let total = first.total;
+    let mut slots: Vec<[Option<PathBuf>; 3]> = vec![[None, None, None]; total];
+    let mut names = vec![String::new(); total];
+    for (h, path) in &heads {
+        let same_run = h.total == total
+            && ModelChannel::ALL
+                .iter()
+                .all(|&c| h.params.fingerprint(c) == first.params.fingerprint(c))
+            && h.params.keep == first.params.keep
+            && h.lights.same_directions(&first.lights, 1e-9)
+            && h.views.same_directions(&first.views, 1e-9);
+        if !same_run || h.index >= total {
+            return Err(Error::Mismatch(format!(
+                "{} and {} come from different runs (parameters, samplings or material count differ)",
+                path.display(),
+                first_path.display()
+            )));
+        }
+        let slot = &mut slots[h.index][h.channel.index()];
+        if slot.is_some() {
+            return Err(Error::Mismatch(format!(
+                "two checkpoints for material {} {}",
+                h.index,
+                h.channel.name()
+            )));
+        }
+        *slot = Some(path.clone());
+        names[h.index] = h.material.clone();
+    }
+    let missing: Vec<String> = slots
+        .iter()
+        .enumerate()
+        .flat_map(|(i, s)| {
+            ModelChannel::ALL
+                .iter()
+                .filter(move |c| s[c.index()].is_none())
+                .map(move |c| format!("{i}:{}", c.name()))
+        })
+        .collect();
+    if !missing.is_empty() {
+        return Err(Error::Mismatch(format!(
+            "{} of {} checkpoints missing in {} (material:channel {}); rerun those jobs",
+            missing.len(),
+            3 * total,
+            dir.display(),
+            missing.join(", ")
+        )));
+    }
+    let mut params = first.params.clone();
+    if let Some(k) = keep {
+        params.keep = k;
+    }
+    params.check()?;
+    let mut trees: [TreeMerge; 3] = std::array::from_fn(|_| TreeMerge::new(params.keep));
+    let mut samples = 0u64;
+    for slot in &slots {
+        for (c, path) in ModelChannel::ALL.iter().zip(slot) {
+            let ck = Checkpoint::load(path.as_ref().expect("checked"))?;
+            if *c == ModelChannel::LogY {
+                samples += ck.space.samples;
+            }
+            trees[c.index()].push(ck.space)?;
+        }
+    }
+    assemble(trees, &params, &first.lights, &first.views, names, samples)
+}
