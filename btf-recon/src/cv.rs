@@ -32,8 +32,9 @@ pub struct CrossValidation {
     /// `10^(−i/4)` for `i = 0..=48` (1 down to 1e-12, four per decade).
     pub lambdas: Vec<f64>,
     /// At most this many patch positions (evenly spread over the texture) enter the
-    /// residual; the held-out error of a few thousand patches is already a stable
-    /// estimate. Default 4096.
+    /// residual; the held-out error of a thousand patches is already a stable estimate,
+    /// and the gathered columns (`p²ns × max_columns` f64) stay near 100 MB at the
+    /// paper's ABTF size. Default 1024.
     pub max_columns: usize,
 }
 
@@ -43,7 +44,7 @@ impl Default for CrossValidation {
             folds: 5,
             seed: 0,
             lambdas: (0..=48).map(|i| 10f64.powf(-(i as f64) / 4.0)).collect(),
-            max_columns: 4096,
+            max_columns: 1024,
         }
     }
 }
