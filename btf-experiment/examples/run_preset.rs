@@ -11,10 +11,12 @@ use btf_synth::Class;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let preset_name = args.first().map_or("tiny", String::as_str);
-    let out = std::path::PathBuf::from(args.get(1).map_or("target/experiments/example", String::as_str));
+    let out =
+        std::path::PathBuf::from(args.get(1).map_or("target/experiments/example", String::as_str));
     let mut preset = Preset::by_name(preset_name)?;
     if args.len() > 2 {
-        let classes: Vec<Class> = args[2..].iter().map(|c| Class::from_id(c)).collect::<Result<_, _>>()?;
+        let classes: Vec<Class> =
+            args[2..].iter().map(|c| Class::from_id(c)).collect::<Result<_, _>>()?;
         preset = preset.with_classes(classes);
     }
     std::fs::create_dir_all(out.join("figures"))?;

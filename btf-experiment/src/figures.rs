@@ -45,7 +45,12 @@ fn circle(img: &mut RgbImage, cx: f64, cy: f64, r: f64, colour: [u8; 3]) {
 /// Figure 3b: the light (left) and view (right) directions of `set` on the parabolic
 /// disk, marker area proportional to how often each direction is used; the sampling's
 /// other directions as grey dots. PNG.
-pub fn plot_samples(path: &Path, set: &SampleSet, lights: &Sampling, views: &Sampling) -> Result<()> {
+pub fn plot_samples(
+    path: &Path,
+    set: &SampleSet,
+    lights: &Sampling,
+    views: &Sampling,
+) -> Result<()> {
     let r = 150.0;
     let (w, h) = (2 * 340, 340);
     let mut img = RgbImage::from_pixel(w, h, Rgb([255, 255, 255]));
@@ -56,7 +61,9 @@ pub fn plot_samples(path: &Path, set: &SampleSet, lights: &Sampling, views: &Sam
         view_use[v] += 1;
     }
     for (panel, (sampling, uses, colour)) in
-        [(lights, &light_use, [200u8, 60, 20]), (views, &view_use, [20u8, 80, 200])].into_iter().enumerate()
+        [(lights, &light_use, [200u8, 60, 20]), (views, &view_use, [20u8, 80, 200])]
+            .into_iter()
+            .enumerate()
     {
         let (cx, cy) = (170.0 + panel as f64 * 340.0, 170.0);
         circle(&mut img, cx, cy, r, [0, 0, 0]);
@@ -115,7 +122,11 @@ pub fn render_comparison(
         for y in 0..size {
             for x in 0..size {
                 let o = 3 * (y * size + x);
-                strip.put_pixel((i * size + x) as u32, y as u32, Rgb([bytes[o], bytes[o + 1], bytes[o + 2]]));
+                strip.put_pixel(
+                    (i * size + x) as u32,
+                    y as u32,
+                    Rgb([bytes[o], bytes[o + 1], bytes[o + 2]]),
+                );
             }
         }
     }
@@ -137,27 +148,65 @@ pub fn plot_errors(
     classes: &[String],
     series: &[(String, Vec<f64>)],
 ) -> Result<()> {
-    const COLOURS: [[u8; 3]; 6] =
-        [[60, 60, 60], [220, 80, 40], [240, 170, 40], [40, 110, 200], [90, 180, 230], [60, 160, 90]];
+    const COLOURS: [[u8; 3]; 6] = [
+        [60, 60, 60],
+        [220, 80, 40],
+        [240, 170, 40],
+        [40, 110, 200],
+        [90, 180, 230],
+        [60, 160, 90],
+    ];
     let (w, h, left, bottom, top) = (900.0, 420.0, 60.0, 60.0, 40.0);
-    let max = series.iter().flat_map(|(_, v)| v.iter().copied()).filter(|v| v.is_finite()).fold(1e-9, f64::max);
+    let max = series
+        .iter()
+        .flat_map(|(_, v)| v.iter().copied())
+        .filter(|v| v.is_finite())
+        .fold(1e-9, f64::max);
     let max = (max * 1.1).max(1e-6);
     let group = (w - left - 20.0) / classes.len().max(1) as f64;
     let bar = group * 0.8 / series.len().max(1) as f64;
     let y_of = |v: f64| h - bottom - (v / max) * (h - bottom - top);
 
     let mut svg = String::new();
-    let _ = writeln!(svg, r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">"#);
-    let _ = writeln!(svg, r#"<rect width="100%" height="100%" fill="white"/><text x="{}" y="20" font-size="15">{}</text>"#, left, xml_escape(title));
-    let _ = writeln!(svg, r#"<line x1="{left}" y1="{}" x2="{}" y2="{}" stroke="black"/>"#, h - bottom, w - 20.0, h - bottom);
+    let _ = writeln!(
+        svg,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(
+        svg,
+        r#"<rect width="100%" height="100%" fill="white"/><text x="{}" y="20" font-size="15">{}</text>"#,
+        left,
+        xml_escape(title)
+    );
+    let _ = writeln!(
+        svg,
+        r#"<line x1="{left}" y1="{}" x2="{}" y2="{}" stroke="black"/>"#,
+        h - bottom,
+        w - 20.0,
+        h - bottom
+    );
     for t in 0..=4 {
         let v = max * t as f64 / 4.0;
-        let _ = writeln!(svg, r##"<text x="5" y="{:.1}">{:.1}%</text><line x1="{left}" x2="{}" y1="{:.1}" y2="{:.1}" stroke="#ddd"/>"##, y_of(v) + 4.0, v, w - 20.0, y_of(v), y_of(v));
+        let _ = writeln!(
+            svg,
+            r##"<text x="5" y="{:.1}">{:.1}%</text><line x1="{left}" x2="{}" y1="{:.1}" y2="{:.1}" stroke="#ddd"/>"##,
+            y_of(v) + 4.0,
+            v,
+            w - 20.0,
+            y_of(v),
+            y_of(v)
+        );
     }
     let mut png = RgbImage::from_pixel(w as u32, h as u32, Rgb([255, 255, 255]));
     for (c, class) in classes.iter().enumerate() {
         let x0 = left + c as f64 * group + group * 0.1;
-        let _ = writeln!(svg, r#"<text x="{:.1}" y="{}" text-anchor="middle">{}</text>"#, x0 + group * 0.4, h - bottom + 16.0, xml_escape(class));
+        let _ = writeln!(
+            svg,
+            r#"<text x="{:.1}" y="{}" text-anchor="middle">{}</text>"#,
+            x0 + group * 0.4,
+            h - bottom + 16.0,
+            xml_escape(class)
+        );
         for (s, (_, values)) in series.iter().enumerate() {
             let v = values.get(c).copied().unwrap_or(f64::NAN);
             if !v.is_finite() {
@@ -165,7 +214,15 @@ pub fn plot_errors(
             }
             let (x, y) = (x0 + s as f64 * bar, y_of(v.min(max)));
             let col = COLOURS[s % COLOURS.len()];
-            let _ = writeln!(svg, r#"<rect x="{x:.1}" y="{y:.1}" width="{:.1}" height="{:.1}" fill="rgb({},{},{})"/>"#, bar * 0.95, h - bottom - y, col[0], col[1], col[2]);
+            let _ = writeln!(
+                svg,
+                r#"<rect x="{x:.1}" y="{y:.1}" width="{:.1}" height="{:.1}" fill="rgb({},{},{})"/>"#,
+                bar * 0.95,
+                h - bottom - y,
+                col[0],
+                col[1],
+                col[2]
+            );
             for py in y as u32..(h - bottom) as u32 {
                 for px in x as u32..(x + bar * 0.95) as u32 {
                     png.put_pixel(px, py, Rgb(col));
@@ -176,11 +233,22 @@ pub fn plot_errors(
     for (s, (name, _)) in series.iter().enumerate() {
         let col = COLOURS[s % COLOURS.len()];
         let x = left + s as f64 * 140.0;
-        let _ = writeln!(svg, r#"<rect x="{x}" y="{}" width="12" height="12" fill="rgb({},{},{})"/><text x="{}" y="{}">{}</text>"#, h - 24.0, col[0], col[1], col[2], x + 16.0, h - 14.0, xml_escape(name));
+        let _ = writeln!(
+            svg,
+            r#"<rect x="{x}" y="{}" width="12" height="12" fill="rgb({},{},{})"/><text x="{}" y="{}">{}</text>"#,
+            h - 24.0,
+            col[0],
+            col[1],
+            col[2],
+            x + 16.0,
+            h - 14.0,
+            xml_escape(name)
+        );
     }
     svg.push_str("</svg>\n");
     btf_io::write_atomic(svg_path, svg.as_bytes())?;
-    save_png(png_path, &png).map_err(|e| Error::Figure { path: png_path.display().to_string(), what: e.to_string() })
+    save_png(png_path, &png)
+        .map_err(|e| Error::Figure { path: png_path.display().to_string(), what: e.to_string() })
 }
 
 fn xml_escape(s: &str) -> String {

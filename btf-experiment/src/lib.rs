@@ -19,7 +19,7 @@ mod stage;
 
 pub use figures::{plot_errors, plot_samples, render_comparison};
 pub use preset::{PAPER_TABLE1, PAPER_TABLE2, Preset};
-pub use report::{write_report, ExperimentReport};
+pub use report::{ExperimentReport, write_report};
 pub use run::{ClassResult, MemorySource, SamplingResult, run_class, run_experiment};
 pub use stage::{StageStat, Stopwatch};
 

@@ -150,7 +150,10 @@ impl Preset {
     }
 }
 
-fn class_ids<S: serde::Serializer>(classes: &[Class], s: S) -> std::result::Result<S::Ok, S::Error> {
+fn class_ids<S: serde::Serializer>(
+    classes: &[Class],
+    s: S,
+) -> std::result::Result<S::Ok, S::Error> {
     s.collect_seq(classes.iter().map(|c| c.id()))
 }
 

@@ -82,15 +82,29 @@ impl ExperimentReport {
         for c in &self.classes {
             let paper = paper2(&c.class);
             let b = |i: usize| paper.map_or(String::new(), |v| format!(" ({:.1})", v[i]));
-            let e = |r: &[crate::SamplingResult], i: usize| r.get(i).map_or(f64::NAN, |x| x.reconstruction_error[0]);
+            let e = |r: &[crate::SamplingResult], i: usize| {
+                r.get(i).map_or(f64::NAN, |x| x.reconstruction_error[0])
+            };
             let (ap, ao) = (e(&c.abrdf_samplings, 0), e(&c.abrdf_samplings, 1));
             let (bp, bo) = (e(&c.abtf_samplings, 0), e(&c.abtf_samplings, 1));
             let _ = writeln!(
                 s,
                 "| {} | {}{} | {}{} | {}{} | {:.1}× | {}{} | {}{} | {}{} | {:.1}× |",
                 c.class,
-                pct(c.abrdf_proj[0]), b(0), pct(ap), b(1), pct(ao), b(2), ap / c.abrdf_proj[0],
-                pct(c.abtf_proj[0]), b(3), pct(bp), b(4), pct(bo), b(5), bp / c.abtf_proj[0],
+                pct(c.abrdf_proj[0]),
+                b(0),
+                pct(ap),
+                b(1),
+                pct(ao),
+                b(2),
+                ap / c.abrdf_proj[0],
+                pct(c.abtf_proj[0]),
+                b(3),
+                pct(bp),
+                b(4),
+                pct(bo),
+                b(5),
+                bp / c.abtf_proj[0],
             );
         }
         s
@@ -98,9 +112,13 @@ impl ExperimentReport {
 
     /// A short fixed-width summary (the CLI prints it on stdout).
     pub fn summary(&self) -> String {
-        let mut s = String::from("class       ABRDF proj  pmap   opt  | ABTF proj  pmap   opt   (log Y, %)\n");
+        let mut s = String::from(
+            "class       ABRDF proj  pmap   opt  | ABTF proj  pmap   opt   (log Y, %)\n",
+        );
         for c in &self.classes {
-            let e = |r: &[crate::SamplingResult], i: usize| r.get(i).map_or(f64::NAN, |x| x.reconstruction_error[0]);
+            let e = |r: &[crate::SamplingResult], i: usize| {
+                r.get(i).map_or(f64::NAN, |x| x.reconstruction_error[0])
+            };
             let _ = writeln!(
                 s,
                 "{:<11} {:>9} {:>6} {:>5}  | {:>9} {:>5} {:>5}",
@@ -133,7 +151,14 @@ impl ExperimentReport {
         let _ = writeln!(
             s,
             "ABRDF: {:?} components per material, {} kept; ABTF: {}×{} patches, {:?} per material, {} kept. Parabolic map `pmap{}`; Algorithm 1 with {} proposals at the same pair count.\n",
-            p.abrdf_components, p.abrdf_keep, p.patch, p.patch, p.abtf_components, p.abtf_keep, p.pmap_grid, p.alg1_steps
+            p.abrdf_components,
+            p.abrdf_keep,
+            p.patch,
+            p.patch,
+            p.abtf_components,
+            p.abtf_keep,
+            p.pmap_grid,
+            p.alg1_steps
         );
         let _ = writeln!(
             s,
@@ -143,7 +168,9 @@ impl ExperimentReport {
             self.machine,
             self.seconds
         );
-        s.push_str("## Table 1: projection errors (log Y, %; the paper's UBO2014 numbers in brackets)\n\n");
+        s.push_str(
+            "## Table 1: projection errors (log Y, %; the paper's UBO2014 numbers in brackets)\n\n",
+        );
         s.push_str("Basis sizes scale with the preset; brackets align this run's largest bases with the paper's largest (ABRDF 2048, ABTF 2048).\n\n");
         s.push_str(&self.table1_markdown());
         let _ = writeln!(
@@ -166,7 +193,7 @@ impl ExperimentReport {
             }
         }
         s.push_str("\n## Figures\n\n");
-        s.push_str("- `figures/table2.svg|png`: Table 2 as bars.\n- `figures/<class>-samples-<model>-<strategy>.png`: figure 3b, lights (left) and views (right) on the parabolic disk, marker size by use.\n- `figures/<class>-figure4.png`: renderings on a sphere: truth, ABRDF pmap, ABRDF optimised, ABTF pmap, ABTF optimised; `<class>-<label>-diff20.png`: 20× absolute difference of one texture.\n\n");
+        s.push_str("- `figures/table2.svg|png`: Table 2 as bars.\n- `figures/<class>-samples-<model>-<strategy>.png`: figure 3b, lights (left) and views (right) on the parabolic disk, marker size by use.\n- `figures/<class>-figure4.png`: renderings on a draped cloth: truth, ABRDF pmap, ABRDF optimised, ABTF pmap, ABTF optimised; `<class>-<label>-diff20.png`: 20× absolute difference of one texture.\n\n");
         if let Some(c) = self.classes.first() {
             let _ = writeln!(s, "![figure 4, {}](figures/{}-figure4.png)\n", c.class, c.class);
         }
@@ -198,18 +225,34 @@ impl ExperimentReport {
     }
 
     fn csv_table2(&self) -> String {
-        let mut s = String::from("class,model,strategy,pairs,lights,cameras,kappa,log_y,u_over_y,v_over_y,psnr_rgb\n");
+        let mut s = String::from(
+            "class,model,strategy,pairs,lights,cameras,kappa,log_y,u_over_y,v_over_y,psnr_rgb\n",
+        );
         for c in &self.classes {
-            for (model, proj, list) in
-                [("abrdf", c.abrdf_proj, &c.abrdf_samplings), ("abtf", c.abtf_proj, &c.abtf_samplings)]
-            {
-                let _ = writeln!(s, "{},{model},projection,,,,,{},{},{},", c.class, proj[0], proj[1], proj[2]);
+            for (model, proj, list) in [
+                ("abrdf", c.abrdf_proj, &c.abrdf_samplings),
+                ("abtf", c.abtf_proj, &c.abtf_samplings),
+            ] {
+                let _ = writeln!(
+                    s,
+                    "{},{model},projection,,,,,{},{},{},",
+                    c.class, proj[0], proj[1], proj[2]
+                );
                 for r in list {
                     let e = r.reconstruction_error;
                     let _ = writeln!(
                         s,
                         "{},{model},{},{},{},{},{},{},{},{},{}",
-                        c.class, r.strategy, r.pairs, r.lights, r.views, r.kappa, e[0], e[1], e[2], r.psnr_rgb
+                        c.class,
+                        r.strategy,
+                        r.pairs,
+                        r.lights,
+                        r.views,
+                        r.kappa,
+                        e[0],
+                        e[1],
+                        e[2],
+                        r.psnr_rgb
                     );
                 }
             }
@@ -228,15 +271,20 @@ pub fn write_report(dir: &Path, report: &ExperimentReport) -> Result<()> {
         for (model, list) in [("abrdf", &c.abrdf_samplings), ("abtf", &c.abtf_samplings)] {
             for r in list {
                 if let (Some(set), Some(s)) = (&r.set, &sampling) {
-                    let path = figures_dir.join(format!("{}-samples-{model}-{}.png", c.class, r.strategy));
+                    let path =
+                        figures_dir.join(format!("{}-samples-{model}-{}.png", c.class, r.strategy));
                     figures::plot_samples(&path, set, s, s)?;
                 }
             }
         }
     }
     let classes: Vec<String> = report.classes.iter().map(|c| c.class.clone()).collect();
-    let col = |f: &dyn Fn(&ClassResult) -> f64| -> Vec<f64> { report.classes.iter().map(|c| 100.0 * f(c)).collect() };
-    let e = |r: &[crate::SamplingResult], i: usize| r.get(i).map_or(f64::NAN, |x| x.reconstruction_error[0]);
+    let col = |f: &dyn Fn(&ClassResult) -> f64| -> Vec<f64> {
+        report.classes.iter().map(|c| 100.0 * f(c)).collect()
+    };
+    let e = |r: &[crate::SamplingResult], i: usize| {
+        r.get(i).map_or(f64::NAN, |x| x.reconstruction_error[0])
+    };
     let series = vec![
         ("ABRDF proj".to_string(), col(&|c| c.abrdf_proj[0])),
         ("ABRDF pmap".to_string(), col(&|c| e(&c.abrdf_samplings, 0))),
@@ -254,7 +302,8 @@ pub fn write_report(dir: &Path, report: &ExperimentReport) -> Result<()> {
     )?;
     btf_io::write_atomic(&dir.join("table1.csv"), report.csv_table1().as_bytes())?;
     btf_io::write_atomic(&dir.join("table2.csv"), report.csv_table2().as_bytes())?;
-    let json = serde_json::to_string_pretty(report).map_err(|e| crate::Error::Parameter(e.to_string()))?;
+    let json =
+        serde_json::to_string_pretty(report).map_err(|e| crate::Error::Parameter(e.to_string()))?;
     btf_io::write_atomic(&dir.join("results.json"), json.as_bytes())?;
     btf_io::write_atomic(&dir.join("report.md"), report.markdown().as_bytes())?;
     Ok(())

@@ -11,7 +11,7 @@ use btf_model::{
 use btf_recon::{ChannelModels, ReconParams, channel_errors, evaluate, project_model11};
 use btf_sampling::{Budget, SampleSet, StrategyParams, strategy_by_name};
 use btf_synth::{Class, ClassSource, MaterialSpec, SynthOptions};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::{Error, Preset, Result, StageStat, Stopwatch, figures};
 
@@ -54,7 +54,7 @@ impl MaterialSource for MemorySource {
 }
 
 /// Errors of one sampling of one model on the held-out material.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SamplingResult {
     /// Strategy name (`pmap5`, `alg1`, …).
     pub strategy: String,
@@ -71,12 +71,11 @@ pub struct SamplingResult {
     /// RGB PSNR in dB.
     pub psnr_rgb: f64,
     /// The pairs, for figure 3b.
-    #[serde(skip)]
     pub set: Option<SampleSet>,
 }
 
 /// Everything measured for one class.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClassResult {
     /// Class id.
     pub class: String,
@@ -137,8 +136,13 @@ fn refs(models: &[ChannelModel; 3]) -> ChannelModels<'_> {
     [&models[0] as &dyn LinearModel, &models[1], &models[2]]
 }
 
-fn projection(models: &[ChannelModel; 3], test11: &Btf, progress: &dyn Progress) -> Result<[f64; 3]> {
-    let proj = project_model11(&refs(models), test11, ReconParams::default().batch_bytes, progress)?;
+fn projection(
+    models: &[ChannelModel; 3],
+    test11: &Btf,
+    progress: &dyn Progress,
+) -> Result<[f64; 3]> {
+    let proj =
+        project_model11(&refs(models), test11, ReconParams::default().batch_bytes, progress)?;
     Ok(channel_errors(test11, &proj)?.to_array())
 }
 
@@ -160,7 +164,8 @@ fn reconstruct(
     set: SampleSet,
     progress: &dyn Progress,
 ) -> Result<Reconstructed> {
-    let (eval, btf) = evaluate(&refs(models), test, &set.pairs, None, &ReconParams::default(), progress)?;
+    let (eval, btf) =
+        evaluate(&refs(models), test, &set.pairs, None, &ReconParams::default(), progress)?;
     let cost = set.cost();
     Ok(Reconstructed {
         result: SamplingResult {
@@ -202,7 +207,14 @@ pub fn run_class(
     test11.encode_model11()?;
 
     let abrdf = clock.stage(format!("{id}/fit-abrdf"), || {
-        fit(&train, ModelKind::Abrdf, preset.abrdf_components, preset.abrdf_keep, preset.seed, progress)
+        fit(
+            &train,
+            ModelKind::Abrdf,
+            preset.abrdf_components,
+            preset.abrdf_keep,
+            preset.seed,
+            progress,
+        )
     })?;
     let abtf = clock.stage(format!("{id}/fit-abtf"), || {
         fit(
@@ -243,7 +255,12 @@ pub fn run_class(
     let mut run_model = |label: &str, models: &[ChannelModel; 3]| -> Result<Vec<SamplingResult>> {
         let log_y: &dyn LinearModel = &models[0];
         let pmap_set = clock.stage(format!("{id}/sample-{label}-{pmap}"), || {
-            strategy_by_name(&pmap, &params)?.select(log_y, &Budget::default(), preset.seed, progress)
+            strategy_by_name(&pmap, &params)?.select(
+                log_y,
+                &Budget::default(),
+                preset.seed,
+                progress,
+            )
         })?;
         let budget = Budget::pairs(pmap_set.pairs.len());
         let opt_set = clock.stage(format!("{id}/sample-{label}-alg1"), || {

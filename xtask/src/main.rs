@@ -8,9 +8,15 @@ use std::process::Command;
 use anyhow::{Context, Result, bail};
 
 const TASKS: &[(&str, &str)] = &[
-    ("bench [--save NAME | --baseline NAME] [FILTER]", "run the criterion benches; --save keeps a named baseline, --baseline compares against one"),
+    (
+        "bench [--save NAME | --baseline NAME] [FILTER]",
+        "run the criterion benches; --save keeps a named baseline, --baseline compares against one",
+    ),
     ("ci", "run exactly what .ci/run runs (tests, fmt, clippy)"),
-    ("paper [--preset quick|medium|paper] [--classes a,b] [--seed S]", "the paper's experiment as a reproducible run under target/experiments/paper/<preset>/ (resumable)"),
+    (
+        "paper [--preset quick|medium|paper] [--classes a,b] [--seed S]",
+        "the paper's experiment as a reproducible run under target/experiments/paper/<preset>/ (resumable)",
+    ),
 ];
 
 fn main() -> std::process::ExitCode {
@@ -37,7 +43,8 @@ fn run() -> Result<()> {
         Some("bench") => bench(&root, &args[1..]),
         Some("paper") => paper(&root, &args[1..]),
         Some("ci") => {
-            let status = Command::new("bash").arg(root.join(".ci/run")).current_dir(&root).status()?;
+            let status =
+                Command::new("bash").arg(root.join(".ci/run")).current_dir(&root).status()?;
             if status.success() { Ok(()) } else { bail!(".ci/run failed ({status})") }
         }
         Some(other) => bail!("unknown task `{other}`; `cargo xtask` lists the tasks"),
@@ -49,8 +56,14 @@ fn bench(root: &Path, args: &[String]) -> Result<()> {
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
-            "--save" => cargo_args.extend(["--save-baseline".into(), it.next().context("--save needs a name")?.clone()]),
-            "--baseline" => cargo_args.extend(["--baseline".into(), it.next().context("--baseline needs a name")?.clone()]),
+            "--save" => cargo_args.extend([
+                "--save-baseline".into(),
+                it.next().context("--save needs a name")?.clone(),
+            ]),
+            "--baseline" => cargo_args.extend([
+                "--baseline".into(),
+                it.next().context("--baseline needs a name")?.clone(),
+            ]),
             filter => cargo_args.push(filter.to_string()),
         }
     }
@@ -78,8 +91,10 @@ fn paper(root: &Path, args: &[String]) -> Result<()> {
     cargo(root, &["build", "--release", "--quiet", "-p", "btf-cli"])?;
     let out = root.join("target/experiments/paper").join(&preset);
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    let revision = command_output(root, "git", &["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
-    let dirty = command_output(root, "git", &["status", "--porcelain"]).is_some_and(|s| !s.trim().is_empty());
+    let revision =
+        command_output(root, "git", &["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
+    let dirty = command_output(root, "git", &["status", "--porcelain"])
+        .is_some_and(|s| !s.trim().is_empty());
     let machine = format!(
         "{} cores; {}",
         std::thread::available_parallelism().map_or(1, |n| n.get()),
@@ -116,11 +131,15 @@ fn command_output(root: &Path, program: &str, args: &[&str]) -> Option<String> {
 
 fn cargo(root: &Path, args: &[&str]) -> Result<()> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let status = Command::new(cargo).args(args).current_dir(root).status().context("running cargo")?;
+    let status =
+        Command::new(cargo).args(args).current_dir(root).status().context("running cargo")?;
     if status.success() { Ok(()) } else { bail!("cargo {} failed ({status})", args.join(" ")) }
 }
 
 fn workspace_root() -> PathBuf {
     // xtask lives one level below the root; CARGO_MANIFEST_DIR is fixed at compile time.
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask sits in the workspace root").to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask sits in the workspace root")
+        .to_path_buf()
 }
