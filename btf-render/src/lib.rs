@@ -32,5 +32,5 @@ mod scene;
 pub use error::{Error, Result};
 pub use image::{Image, srgb_encode};
 pub use interp::{DirectionInterpolator, Weights};
-pub use render::{BtfSampler, render};
+pub use render::{BtfSampler, multiply_cosine, render};
 pub use scene::{Camera, Hit, Light, MAX_SIZE, Scene, Shape, Vec3};

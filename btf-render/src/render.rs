@@ -91,6 +91,27 @@ impl<'a> BtfSampler<'a> {
     }
 }
 
+/// Multiplies every value by `cos θ_l` (the `z` of its light direction), turning a BTF
+/// whose cosine was divided out (what `btf_io::read` does for files with the cosine flag,
+/// spec §6.4) into this renderer's convention. Lights at or below the horizon are left as
+/// they are, as the division leaves them, so this is its exact inverse up to rounding.
+pub fn multiply_cosine(btf: &mut Btf) {
+    let nl = btf.lights().len();
+    let z: Vec<f32> = btf
+        .lights()
+        .directions()
+        .iter()
+        .map(|d| d.vector()[2])
+        .map(|z| if z > 0.0 { z as f32 } else { 1.0 })
+        .collect();
+    let n = btf.pairs();
+    btf.data_mut().par_chunks_mut(n).for_each(|abrdf| {
+        for (i, v) in abrdf.iter_mut().enumerate() {
+            *v *= z[i % nl];
+        }
+    });
+}
+
 /// The parabolic coordinates of a unit vector of the upper hemisphere.
 #[inline]
 fn parabolic(d: [f64; 3]) -> [f64; 2] {

@@ -360,6 +360,14 @@ fn rendering_is_deterministic_across_thread_counts_and_can_be_cancelled() {
     }
     let scene = Scene { size: [48, 40], ..Scene::default() };
     assert!(matches!(render(&btf, &scene, &StopAfter(AtomicU64::new(0))), Err(Error::Cancelled)));
+    // multiply_cosine scales pair v·nL + l by the z of light l.
+    let mut with_cos = btf.clone();
+    btf_render::multiply_cosine(&mut with_cos);
+    let nl = btf.lights().len();
+    for (p, (a, b)) in with_cos.abrdf(1, 2, 3).iter().zip(btf.abrdf(1, 2, 3)).enumerate() {
+        let z = btf.lights().direction(p % nl).vector()[2] as f32;
+        assert_eq!(*a, b * z);
+    }
     let mut model11 = btf.clone();
     model11.encode_model11().unwrap();
     assert!(matches!(render(&model11, &scene, &NoProgress), Err(Error::Unsupported { .. })));
