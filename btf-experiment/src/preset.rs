@@ -75,12 +75,12 @@ impl Preset {
             abrdf_table1: vec![32, 64, 128, 256],
             abrdf_table2: 256,
             patch: 3,
-            abtf_components: [48, 24, 24],
-            abtf_keep: 384,
-            abtf_table1: vec![192, 384],
+            abtf_components: [32, 16, 16],
+            abtf_keep: 256,
+            abtf_table1: vec![128, 256],
             own_rank: 32,
             pmap_grid: 5,
-            alg1_steps: 800,
+            alg1_steps: 300,
             render_size: 160,
         };
         Ok(match name {
