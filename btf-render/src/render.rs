@@ -164,8 +164,9 @@ impl Pixel<'_, '_> {
 /// irradiance *onto a surface facing the light*, i.e. with the factor `cos θ_l` already
 /// inside (as in the photographs of a measurement, spec §6.4 with the cosine flag set):
 /// the renderer multiplies by the irradiance `E⊥` and never by `cos θ_l`. A Lambertian
-/// surface of albedo ρ thus has the values `ρ·cos θ_l/π`. `Metadata::cosine` is not
-/// consulted; a BTF whose cosine was divided out must have it multiplied back first.
+/// surface of albedo ρ thus has the values `ρ·cos θ_l/π` (btf-synth's database uses the
+/// same convention). `Metadata::cosine` is not consulted; a BTF whose cosine was divided
+/// out (`btf_io::read` of a file with the cosine flag) needs [`multiply_cosine`] first.
 ///
 /// Rows are rendered in parallel with rayon; each pixel depends only on its coordinates,
 /// so the picture is the same bit for bit for any thread count. `progress` gets one unit
