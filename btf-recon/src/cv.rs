@@ -3,7 +3,8 @@
 //! The measured pairs are split into K folds. For each fold the model is solved from the
 //! other folds' pairs and predicts the held-out pairs' values (every texel of every patch
 //! column); the score is the relative held-out residual
-//! `sqrt(Σ_folds ‖A_te c_λ − b_te‖² / Σ_folds ‖b_te‖²)`. Nothing but the measurement is
+//! `sqrt(Σ_folds ‖A_te c_λ − b_te‖² / Σ_folds ‖b_te‖²)` (the denominator on the raw
+//! measured values, also for a centred model). Nothing but the measurement is
 //! used: this is what a lab can compute without ground truth.
 //!
 //! Cost: per fold one thin SVD of the training rows of `A = MUΣ` and a few GEMMs; the
@@ -18,7 +19,7 @@ use rand::seq::SliceRandom;
 use serde::Serialize;
 
 use crate::patches::PatchGrid;
-use crate::reconstructor::{measured_basis, pair_rows};
+use crate::reconstructor::{measured_basis, measured_mean, pair_rows};
 use crate::{Error, Result};
 
 /// Parameters of the K-fold cross-validation.
@@ -124,24 +125,29 @@ pub fn cross_validate(
     let sigma: Vec<f64> = model.singular_values().iter().map(|&v| f64::from(v).abs()).collect();
     let a = measured_basis(model, &rows, Some(&sigma));
     let smax = btf_linalg::singular_values(a.view())?.first().copied().unwrap_or(0.0);
+    let mmu = measured_mean(model, &rows);
     residuals(
         &a,
         smax * smax,
         model.kind().texels_per_column(),
         pairs.len(),
         measured,
+        mmu.as_deref(),
         grid,
         params,
     )
 }
 
-/// The core: `a` is `MUΣ` (`p²ns × k`), `scale` converts relative to absolute λ.
+/// The core: `a` is `MUΣ` (`p²ns × k`), `scale` converts relative to absolute λ, `mean`
+/// is `(I ⊗ M)μ` of a centred model (subtracted from every gathered column).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn residuals(
     a: &Array2<f64>,
     scale: f64,
     p2: usize,
     ns: usize,
     measured: &[f32],
+    mean: Option<&[f64]>,
     grid: PatchGrid,
     params: &CrossValidation,
 ) -> Result<CvReport> {
@@ -151,7 +157,15 @@ pub(crate) fn residuals(
             "ridge: MUΣ is zero (the basis vanishes at every measured pair)".into(),
         ));
     }
-    let b = gather_columns(grid, measured, ns, params.max_columns);
+    let mut b = gather_columns(grid, measured, ns, params.max_columns);
+    // The normaliser is the raw data's norm, whatever the model's mean, so that scores of
+    // centred and mean-free models are comparable.
+    let raw_sq: Vec<f64> = b.rows().into_iter().map(|r| r.iter().map(|v| v * v).sum()).collect();
+    if let Some(mu) = mean {
+        for mut col in b.columns_mut() {
+            col.zip_mut_with(&ndarray::ArrayView1::from(mu), |v, m| *v -= m);
+        }
+    }
     let nl = params.lambdas.len();
     let mut res = vec![0.0f64; nl];
     let mut total = 0.0f64;
@@ -179,7 +193,7 @@ pub(crate) fn residuals(
         let q: Vec<f64> = (0..z.nrows()).map(|j| z.row(j).dot(&y.row(j))).collect();
         let bb: f64 = b_te.iter().map(|v| v * v).sum();
         let gh = &g * &h;
-        total += bb;
+        total += te_rows.iter().map(|&r| raw_sq[r]).sum::<f64>();
         for (li, &rel) in params.lambdas.iter().enumerate() {
             let lambda = rel * scale;
             let f: Vec<f64> = svd.s.iter().map(|&s| s / (s * s + lambda)).collect();

@@ -101,12 +101,13 @@ fn axis_coverage(len: usize, p: usize, i: usize) -> usize {
 /// dome size), small next to the output BTF.
 pub const DEFAULT_BATCH_BYTES: usize = 64 << 20;
 
-/// Reconstruct-and-blend: for every patch position, `basis · (op · gathered)`, blended
-/// into `out` as the mean over the patches containing each texel.
+/// Reconstruct-and-blend: for every patch position, `basis · (op · gathered) + offset`,
+/// blended into `out` as the mean over the patches containing each texel.
 ///
 /// - `src`: per texel `s` input values, texel-major (`src[texel·s + i]`), `W·H` texels;
 /// - `op`: `k × p²s`, applied to a patch's input stacked texel by texel (`t·s + i`);
 /// - `basis`: `p²n × k`, a patch's output stacked texel by texel (`t·n + r`);
+/// - `offset`: `p²n` values added to every reconstructed patch (a model's mean), or none;
 /// - `out`: `W·H·n` values, texel-major, overwritten.
 ///
 /// `progress.advance` is called once per batch with the number of patch positions done.
@@ -117,6 +118,7 @@ pub(crate) fn blend_patches(
     s: usize,
     op: ArrayView2<'_, f32>,
     basis: ArrayView2<'_, f32>,
+    offset: Option<&[f32]>,
     out: &mut [f32],
     batch_bytes: usize,
     progress: &dyn Progress,
@@ -135,6 +137,7 @@ pub(crate) fn blend_patches(
         "blend_patches: shapes"
     );
     assert!(out.len() == m * n, "blend_patches: out holds {} values, {m}×{n} expected", out.len());
+    assert!(offset.is_none_or(|o| o.len() == p2 * n), "blend_patches: offset length");
     out.fill(0.0);
 
     let positions = grid.positions();
@@ -157,9 +160,17 @@ pub(crate) fn blend_patches(
         }
         {
             let c = ArrayView2::from_shape((k, bc).f(), &coefs[..k * bc]).expect("coef layout");
-            let o = ArrayViewMut2::from_shape((p2 * n, bc).f(), &mut patches[..p2 * n * bc])
-                .expect("patch layout");
-            btf_linalg::matmul_into(1.0, basis, c, 0.0, o);
+            let dst = &mut patches[..p2 * n * bc];
+            // With an offset, start every column from it and accumulate (beta = 1).
+            let beta = match offset {
+                Some(off) => {
+                    dst.par_chunks_mut(p2 * n).for_each(|col| col.copy_from_slice(off));
+                    1.0
+                }
+                None => 0.0,
+            };
+            let o = ArrayViewMut2::from_shape((p2 * n, bc).f(), dst).expect("patch layout");
+            btf_linalg::matmul_into(1.0, basis, c, beta, o);
         }
         scatter_add(grid, n, j0, bc, &patches[..p2 * n * bc], out);
         j0 += bc;
@@ -298,6 +309,7 @@ mod tests {
                 s,
                 op.view(),
                 basis.view(),
+                None,
                 &mut out,
                 cols * per_column,
                 &NoProgress,
@@ -338,11 +350,28 @@ mod tests {
         let src: Vec<f32> = (0..w * h * n).map(|i| (i as f32 * 0.37).sin()).collect();
         let eye = Array2::<f32>::eye(p * p * n);
         let mut out = vec![0.0; w * h * n];
-        blend_patches(grid, &src, n, eye.view(), eye.view(), &mut out, 1 << 10, &NoProgress)
+        blend_patches(grid, &src, n, eye.view(), eye.view(), None, &mut out, 1 << 10, &NoProgress)
             .unwrap();
         for (a, b) in out.iter().zip(&src) {
             // ≤ 4 equal f32 values summed and divided by 4: exact up to 2 ulps.
             assert!((a - b).abs() <= 4.0 * f32::EPSILON * b.abs().max(1.0), "{a} vs {b}");
+        }
+        // An offset is added to every reconstructed patch, so once to every texel.
+        let offset = vec![0.25f32; p * p * n];
+        blend_patches(
+            grid,
+            &src,
+            n,
+            eye.view(),
+            eye.view(),
+            Some(&offset),
+            &mut out,
+            1 << 10,
+            &NoProgress,
+        )
+        .unwrap();
+        for (a, b) in out.iter().zip(&src) {
+            assert!((a - b - 0.25).abs() <= 8.0 * f32::EPSILON, "{a} vs {b} + 0.25");
         }
     }
 }

@@ -78,10 +78,14 @@ pub fn default_rcond(rows: usize, components: usize) -> f64 {
 /// `P = (MU)⁺` (`k × p²ns`): reconstruction is the two products `U (P B̃)`, which for
 /// `k < p²ns` is cheaper in time and memory than forming `U (MU)⁺` (`n' × p²ns`, 10 GB at
 /// the paper's ABTF size); [`Reconstructor::full_operator`] forms it for small cases.
+/// A centred model (with [`LinearModel::mean`] `μ`) reconstructs `μ + U P (b̃ − Mμ)`.
 pub struct Reconstructor<'m> {
     model: &'m dyn LinearModel,
     pairs: Vec<(usize, usize)>,
     operator: Array2<f32>,
+    /// For a centred model (mean `μ`): `(Mμ, μ − U P Mμ)`, so that
+    /// `μ + U P (b̃ − Mμ) = U P b̃ + offset`.
+    centering: Option<(Vec<f32>, Vec<f32>)>,
     info: SolveInfo,
 }
 
@@ -154,7 +158,8 @@ impl<'m> Reconstructor<'m> {
             lambda: None,
         };
         log::debug!("pseudo-inverse of a {nr}×{k} MU: rank {rank}, κ {:.3e}", info.condition);
-        Ok(Reconstructor { model, pairs: pairs.to_vec(), operator: to_f32(&op), info })
+        let centering = centering(model, &rows, &op);
+        Ok(Reconstructor { model, pairs: pairs.to_vec(), operator: to_f32(&op), centering, info })
     }
 
     /// Ridge reconstruction `min ‖MUc − b̃‖² + λ‖Σ⁻¹c‖²` with `Σ` the model's singular
@@ -204,8 +209,17 @@ impl<'m> Reconstructor<'m> {
         let a = measured_basis(model, &rows, Some(&sigma));
         let svd = btf_linalg::thin_svd(a.view())?;
         let smax = svd.s.first().copied().unwrap_or(0.0);
-        let report =
-            cv::residuals(&a, smax * smax, p2_of(model), pairs.len(), &data, grid, params)?;
+        let mmu = measured_mean(model, &rows);
+        let report = cv::residuals(
+            &a,
+            smax * smax,
+            p2_of(model),
+            pairs.len(),
+            &data,
+            mmu.as_deref(),
+            grid,
+            params,
+        )?;
         let me = Self::from_ridge_svd(model, pairs, &sigma, &svd, report.best_lambda())?;
         Ok((me, report))
     }
@@ -235,6 +249,7 @@ impl<'m> Reconstructor<'m> {
             row.mapv_inplace(|x| x * sg);
         }
         let op = btf_linalg::matmul(vs.view(), svd.u.t());
+        let rows = pair_rows(model, pairs)?;
         let tiny = f64::EPSILON * smax * nr.max(k) as f64;
         let info = SolveInfo {
             rows: nr,
@@ -249,7 +264,8 @@ impl<'m> Reconstructor<'m> {
             "ridge on a {nr}×{k} MUΣ: λ = {relative_lambda:.3e}·σmax² = {lambda:.3e}, κ {:.3e}",
             info.condition
         );
-        Ok(Reconstructor { model, pairs: pairs.to_vec(), operator: to_f32(&op), info })
+        let centering = centering(model, &rows, &op);
+        Ok(Reconstructor { model, pairs: pairs.to_vec(), operator: to_f32(&op), centering, info })
     }
 
     /// Builds the reconstructor a [`Solver`] describes. `measured` is needed (and only
@@ -304,29 +320,47 @@ impl<'m> Reconstructor<'m> {
     }
 
     /// `U P = U (MU)⁺` (`n' × p²ns`) as one matrix; memory `n'·p²ns·4` bytes, so only for
-    /// small models (the reconstruction itself never forms it).
+    /// small models (the reconstruction itself never forms it). For a centred model the
+    /// reconstruction is `μ + U P (b̃ − Mμ)`; this is the linear part only.
     pub fn full_operator(&self) -> Array2<f32> {
         btf_linalg::matmul(self.model.basis(), self.operator.view())
     }
 
-    /// Coefficients `P B̃` (`k × cols`) of measured patch columns `B̃` (`p²ns × cols`).
+    /// Coefficients `P B̃` (`k × cols`) of measured patch columns `B̃` (`p²ns × cols`);
+    /// `P (B̃ − Mμ)` for a centred model with mean `μ`.
     ///
     /// # Panics
     /// If `measured` does not have `p²ns` rows.
     #[track_caller]
     pub fn coefficients(&self, measured: ArrayView2<'_, f32>) -> Array2<f32> {
         assert_eq!(measured.nrows(), self.operator.ncols(), "measured columns need p²·ns rows");
-        btf_linalg::matmul(self.operator.view(), measured)
+        match &self.centering {
+            None => btf_linalg::matmul(self.operator.view(), measured),
+            Some((mmu, _)) => {
+                let mut centred = measured.to_owned();
+                for mut col in centred.columns_mut() {
+                    col.zip_mut_with(&ndarray::ArrayView1::from(mmu.as_slice()), |v, m| *v -= m);
+                }
+                btf_linalg::matmul(self.operator.view(), centred.view())
+            }
+        }
     }
 
-    /// Reconstructed columns `U (P B̃)` (`n' × cols`), one per measured patch column.
+    /// Reconstructed columns `U (P B̃)` (`n' × cols`), one per measured patch column
+    /// (`μ + U P (B̃ − Mμ)` for a centred model).
     ///
     /// # Panics
     /// As [`Reconstructor::coefficients`].
     #[track_caller]
     pub fn reconstruct_columns(&self, measured: ArrayView2<'_, f32>) -> Array2<f32> {
         let c = self.coefficients(measured);
-        btf_linalg::matmul(self.model.basis(), c.view())
+        let mut out = btf_linalg::matmul(self.model.basis(), c.view());
+        if let Some(mu) = self.model.mean() {
+            for mut col in out.columns_mut() {
+                col += &mu;
+            }
+        }
+        out
     }
 
     /// A whole channel: `measured` (`ns×m`, texel `y·W + x` in column `y·W + x`, values in
@@ -382,6 +416,7 @@ impl<'m> Reconstructor<'m> {
             ns,
             self.operator.view(),
             self.model.basis(),
+            self.centering.as_ref().map(|(_, offset)| offset.as_slice()),
             out,
             batch_bytes,
             progress,
@@ -391,7 +426,8 @@ impl<'m> Reconstructor<'m> {
 
 /// The projection `U (Uᵀ B)` of a fully measured channel (`n` values per texel,
 /// texel-major) on the same patch layout as reconstruction, blended the same way: the
-/// lower bound of the reconstruction error (method.md §4).
+/// lower bound of the reconstruction error (method.md §4). For a centred model,
+/// `μ + U Uᵀ (B − μ)`.
 ///
 /// # Errors
 /// [`Error::Mismatch`] for wrong lengths, [`Error::TextureTooSmall`], [`Error::Cancelled`].
@@ -414,7 +450,45 @@ pub fn project_into(
         )));
     }
     let u = model.basis();
-    patches::blend_patches(grid, full, n, u.t(), u, out, batch_bytes, progress)
+    // μ + UUᵀ(b − μ) = UUᵀb + (μ − UUᵀμ).
+    let offset: Option<Vec<f32>> = model.mean().map(|mu| {
+        let mu64: Vec<f64> = mu.iter().map(|&v| f64::from(v)).collect();
+        let c: Vec<f64> = (0..u.ncols()).map(|j| dot64(u.column(j), &mu64)).collect();
+        mean_offset(model, &mu64, &c)
+    });
+    patches::blend_patches(grid, full, n, u.t(), u, offset.as_deref(), out, batch_bytes, progress)
+}
+
+fn dot64(a: ndarray::ArrayView1<'_, f32>, b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(&x, y)| f64::from(x) * y).sum()
+}
+
+/// `μ − U c` in f64, stored f32.
+fn mean_offset(model: &dyn LinearModel, mu: &[f64], c: &[f64]) -> Vec<f32> {
+    let u = model.basis();
+    (0..u.nrows()).map(|i| (mu[i] - dot64(u.row(i), c)) as f32).collect()
+}
+
+/// For a centred model: `Mμ` (`p²ns`) and the offset `μ − U P Mμ` (`p²n`), from the f64
+/// operator `P`.
+fn centering(
+    model: &dyn LinearModel,
+    rows: &[usize],
+    op: &Array2<f64>,
+) -> Option<(Vec<f32>, Vec<f32>)> {
+    let mu = model.mean()?;
+    let mu64: Vec<f64> = mu.iter().map(|&v| f64::from(v)).collect();
+    let mmu = measured_mean(model, rows)?;
+    let c = op.dot(&ndarray::Array1::from(mmu.clone()));
+    let offset = mean_offset(model, &mu64, c.as_slice().expect("contiguous"));
+    Some((mmu.iter().map(|&v| v as f32).collect(), offset))
+}
+
+/// `(I ⊗ M) μ` of a centred model (`p²ns`, row `t·ns + i`), in f64.
+pub(crate) fn measured_mean(model: &dyn LinearModel, rows: &[usize]) -> Option<Vec<f64>> {
+    let mu = model.mean()?;
+    let (p2, n) = (p2_of(model), model.pairs());
+    Some((0..p2).flat_map(|t| rows.iter().map(move |&r| f64::from(mu[t * n + r]))).collect())
 }
 
 fn check_grid(model: &dyn LinearModel, grid: PatchGrid) -> Result<()> {

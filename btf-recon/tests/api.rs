@@ -49,6 +49,13 @@ fn random_model(
     ChannelModel::new(kind, channel, s.clone(), s, basis, sv).unwrap()
 }
 
+/// The model centred on a random mean `μ` (entries N(0, 1)).
+fn with_random_mean(model: ChannelModel, seed: u64) -> ChannelModel {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let rows = model.basis().nrows();
+    model.with_mean(Array1::from_shape_fn(rows, |_| rng.sample::<f32, _>(StandardNormal))).unwrap()
+}
+
 /// An ABTF model whose basis is `I_{p²} ⊗ U₁` for an ABRDF basis `U₁` (column
 /// `t·k₁ + j` is `u_j` placed at texel `t`): orthonormal, and every patch of a texture
 /// whose texels lie in span(U₁) lies in its span, so whole overlapping textures are
@@ -67,7 +74,14 @@ fn kron_model(abrdf: &ChannelModel, patch: usize) -> ChannelModel {
     }
     let sv = Array1::from_shape_fn(p2 * k1, |c| abrdf.singular_values()[c % k1]);
     let s = abrdf.lights().clone();
-    ChannelModel::new(ModelKind::Abtf { patch }, abrdf.channel(), s.clone(), s, basis, sv).unwrap()
+    let model =
+        ChannelModel::new(ModelKind::Abtf { patch }, abrdf.channel(), s.clone(), s, basis, sv)
+            .unwrap();
+    match abrdf.mean() {
+        // The patch mean is the texel mean at every texel of the patch.
+        Some(mu) => model.with_mean(Array1::from_shape_fn(p2 * n, |i| mu[i % n])).unwrap(),
+        None => model,
+    }
 }
 
 /// `count` distinct random pairs of the hemisphere sampling.
@@ -80,11 +94,18 @@ fn random_pairs(count: usize, seed: u64) -> Vec<(usize, usize)> {
     all
 }
 
-/// `m` random columns `U c` in the span of the basis (patch columns for an ABTF model).
+/// `m` random columns `μ + U c` in the (affine) span of the model (patch columns for an
+/// ABTF model).
 fn span_texture(model: &dyn LinearModel, m: usize, seed: u64) -> Array2<f32> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let c = gaussian(model.components(), m, &mut rng).mapv(|v| v as f32);
-    btf_linalg::matmul(model.basis(), c.view())
+    let mut x = btf_linalg::matmul(model.basis(), c.view());
+    if let Some(mu) = model.mean() {
+        for mut col in x.columns_mut() {
+            col += &mu;
+        }
+    }
+    x
 }
 
 /// Measured rows `(I ⊗ M) x` of patch columns `x` (`p²n × cols`).
@@ -122,10 +143,13 @@ proptest! {
     /// rounding bound), for ABRDF and ABTF patch columns.
     #[test]
     fn span_data_are_reconstructed_exactly(
-        patch in 1usize..=2, k in 3usize..=16, extra in 0usize..=6, seed in 0u64..1000,
+        patch in 1usize..=2, k in 3usize..=16, extra in 0usize..=6, seed in 0u64..1000, centred: bool,
     ) {
         let kind = if patch == 1 { ModelKind::Abrdf } else { ModelKind::Abtf { patch } };
-        let model = random_model(kind, ModelChannel::LogY, k, 0.8, false, seed);
+        let mut model = random_model(kind, ModelChannel::LogY, k, 0.8, false, seed);
+        if centred {
+            model = with_random_mean(model, seed + 3);
+        }
         let ns = k.div_ceil(patch * patch) + extra;
         let pairs = random_pairs(ns, seed + 1);
         let rec = Reconstructor::pseudo_inverse(&model, &pairs, None).unwrap();
@@ -135,18 +159,34 @@ proptest! {
         let got = rec.reconstruct_columns(measure_columns(&model, &pairs, &x).view());
         let err = frob(&x, &got);
         prop_assert!(err <= bound(info.condition, info.rows, k, model.basis().nrows()), "error {err:e}, κ {}", info.condition);
-        // The explicit operator U (MU)⁺ gives the same columns.
+        // The explicit operator U (MU)⁺ gives the same columns (μ + U(MU)⁺(b̃ − Mμ) if centred).
         let full = rec.full_operator();
-        let again = btf_linalg::matmul(full.view(), measure_columns(&model, &pairs, &x).view());
+        let mut b = measure_columns(&model, &pairs, &x);
+        if let Some(mu) = model.mean() {
+            let mu = Array2::from_shape_vec((mu.len(), 1).f(), mu.to_vec()).unwrap();
+            let mmu = measure_columns(&model, &pairs, &mu);
+            for mut col in b.columns_mut() {
+                col -= &mmu.column(0);
+            }
+        }
+        let mut again = btf_linalg::matmul(full.view(), b.view());
+        if let Some(mu) = model.mean() {
+            for mut col in again.columns_mut() {
+                col += &mu;
+            }
+        }
         prop_assert!(frob(&got, &again) <= bound(info.condition, info.rows, k, model.basis().nrows()));
     }
 
     /// Every pair measured (M = I) ⇒ the reconstruction equals the projection U(UᵀB) on
     /// the same blended patch layout, for arbitrary data (not in the span).
     #[test]
-    fn all_pairs_measured_equals_projection(patch in 1usize..=3, k in 2usize..=12, seed in 0u64..1000) {
+    fn all_pairs_measured_equals_projection(patch in 1usize..=3, k in 2usize..=12, seed in 0u64..1000, centred: bool) {
         let kind = if patch == 1 { ModelKind::Abrdf } else { ModelKind::Abtf { patch } };
-        let model = random_model(kind, ModelChannel::UOverY, k, 0.9, false, seed);
+        let mut model = random_model(kind, ModelChannel::UOverY, k, 0.9, false, seed);
+        if centred {
+            model = with_random_mean(model, seed + 3);
+        }
         let n = model.pairs();
         let nl = model.lights().len();
         let pairs: Vec<(usize, usize)> = (0..n).map(|r| (r % nl, r / nl)).collect();
@@ -328,7 +368,9 @@ fn too_few_or_badly_placed_pairs_say_how_many_are_needed() {
 /// one: solve ridge on the training pairs, predict the held-out pairs, sum squares.
 #[test]
 fn cv_residual_matches_brute_force() {
-    let model = random_model(ModelKind::Abrdf, ModelChannel::LogY, 6, 0.8, false, 21);
+    // Centred, so the held-out prediction must also subtract and add the mean.
+    let model =
+        with_random_mean(random_model(ModelKind::Abrdf, ModelChannel::LogY, 6, 0.8, false, 21), 24);
     let pairs = random_pairs(10, 22);
     let (w, h) = (4, 3);
     let mut rng = ChaCha8Rng::seed_from_u64(23);
@@ -481,21 +523,24 @@ fn abrdf_part(m: &ChannelModel, k1: usize) -> ChannelModel {
 /// blended: exact, border texels included.
 #[test]
 fn whole_abtf_texture_in_the_span_is_exact() {
-    let k1 = 3;
-    let one = random_model(ModelKind::Abrdf, ModelChannel::LogY, k1, 0.9, false, 81);
-    let model = kron_model(&one, 3);
-    let (w, h) = (5, 4);
-    let texture = span_texture(&one, w * h, 82); // n × m
-    let pairs = random_pairs(5, 83); // 45 rows for 27 vectors
-    let measured = measure_columns(&one, &pairs, &texture); // ns × m
-    let rec = Reconstructor::pseudo_inverse(&model, &pairs, None).unwrap();
-    let out = rec.reconstruct_channel(measured.view(), w, h).unwrap();
-    let info = rec.info();
-    let err = frob(&texture, &out);
-    assert!(
-        err <= bound(info.condition, info.rows, info.components, model.basis().nrows()),
-        "{err:e} {info:?}"
-    );
+    for centred in [false, true] {
+        let k1 = 3;
+        let mut one = random_model(ModelKind::Abrdf, ModelChannel::LogY, k1, 0.9, false, 81);
+        if centred {
+            one = with_random_mean(one, 84);
+        }
+        let model = kron_model(&one, 3);
+        let (w, h) = (5, 4);
+        let texture = span_texture(&one, w * h, 82); // n × m
+        let pairs = random_pairs(5, 83); // 45 rows for 27 vectors
+        let measured = measure_columns(&one, &pairs, &texture); // ns × m
+        let rec = Reconstructor::pseudo_inverse(&model, &pairs, None).unwrap();
+        let out = rec.reconstruct_channel(measured.view(), w, h).unwrap();
+        let info = rec.info();
+        let err = frob(&texture, &out);
+        let tol = bound(info.condition, info.rows, info.components, model.basis().nrows());
+        assert!(err <= tol, "centred {centred}: {err:e} {info:?}");
+    }
 }
 
 #[test]
