@@ -1,0 +1,134 @@
+//! `btf demo`: the paper's experiment on the built-in database, with a report.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use btf_experiment::{ClassResult, ExperimentReport, Preset, run_class, write_report};
+use btf_synth::Class;
+
+use crate::commands::emit;
+use crate::progress::Bars;
+
+/// Run the paper's experiment on the built-in database and write a report.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:\n  \
+    btf demo                         # quick preset, report in ./btf-demo/\n  \
+    btf demo --preset tiny --out /tmp/demo\n  \
+    btf demo --preset medium --classes gravel,carpet\n\n\
+    For every class: generates materials 01-11 and the held-out 12, fits ABRDF and ABTF\n\
+    cluster models, chooses the parabolic-map and the Algorithm-1 samplings, reconstructs\n\
+    the held-out material from them and reports Tables 1 and 2 beside the paper's numbers,\n\
+    figures (samplings, renderings, 20x difference images, error bars), and the time and\n\
+    peak memory of each stage. Finished classes are kept in OUT/classes/ and skipped when\n\
+    the same command is run again (delete the folder to start over).")]
+pub struct Args {
+    /// Experiment size: tiny (seconds), quick (minutes), medium (about an hour), paper (the
+    /// paper's scale; many hours).
+    #[arg(long, default_value = "quick", value_parser = clap::builder::PossibleValuesParser::new(Preset::NAMES))]
+    preset: String,
+    /// Folder of the report.
+    #[arg(long, short, default_value = "btf-demo")]
+    out: PathBuf,
+    /// Only these classes (comma-separated ids, e.g. gravel,carpet).
+    #[arg(long, value_delimiter = ',')]
+    classes: Vec<String>,
+    /// Seed of the database and of every randomised step.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Skip the renderings of figure 4.
+    #[arg(long)]
+    no_renderings: bool,
+}
+
+pub fn run(args: Args) -> Result<()> {
+    let mut preset = Preset::by_name(&args.preset)?;
+    preset.seed = args.seed;
+    if !args.classes.is_empty() {
+        let classes =
+            args.classes.iter().map(|c| Class::from_id(c)).collect::<Result<Vec<_>, _>>()?;
+        preset = preset.with_classes(classes);
+    }
+    if args.no_renderings {
+        preset.render_size = 0;
+    }
+    let figures = args.out.join("figures");
+    let done_dir = args.out.join("classes");
+    for dir in [&figures, &done_dir] {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let bars = Bars::new();
+    let start = Instant::now();
+    let mut results = Vec::new();
+    for &class in &preset.classes {
+        let done = done_dir.join(format!("{}.json", class.id()));
+        if let Some(previous) = load_done(&done, &preset)? {
+            log::warn!("{}: reusing the finished result in {}", class.id(), done.display());
+            results.push(previous);
+            continue;
+        }
+        eprintln!("{}: fitting, sampling and reconstructing …", class.id());
+        let result = run_class(class, &preset, Some(&figures), &bars)
+            .with_context(|| format!("class {}", class.id()))?;
+        let record = serde_json::json!({ "preset": &preset, "result": &result });
+        btf_io::write_atomic(&done, serde_json::to_string_pretty(&record)?.as_bytes())?;
+        results.push(result);
+    }
+    let report = ExperimentReport {
+        preset,
+        tool_version: env!("CARGO_PKG_VERSION").to_string(),
+        git_revision: git_revision(),
+        machine: machine(),
+        classes: results,
+        seconds: start.elapsed().as_secs_f64(),
+    };
+    write_report(&args.out, &report)?;
+    emit(&report.summary())?;
+    emit(&format!("report: {}\n", args.out.join("report.md").display()))
+}
+
+/// A finished class from an earlier run with the same preset, if there is one.
+fn load_done(path: &Path, preset: &Preset) -> Result<Option<ClassResult>> {
+    let Ok(text) = std::fs::read_to_string(path) else { return Ok(None) };
+    let value: serde_json::Value = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a class result", path.display()))?;
+    if value["preset"] != serde_json::to_value(preset)? {
+        log::warn!("{}: made with other settings, recomputing", path.display());
+        return Ok(None);
+    }
+    let result = serde_json::from_value(value["result"].clone())
+        .with_context(|| format!("{}: not a class result", path.display()))?;
+    Ok(Some(result))
+}
+
+fn git_revision() -> Option<String> {
+    if let Ok(rev) = std::env::var("BTF_GIT_REVISION") {
+        return Some(rev);
+    }
+    let out =
+        std::process::Command::new("git").args(["rev-parse", "--short", "HEAD"]).output().ok()?;
+    out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+/// Cores, memory and CPU model (Linux), for the report.
+fn machine() -> String {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let mem = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .next()
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|k| k.parse::<f64>().ok())
+        })
+        .map_or("unknown memory".into(), |kib| format!("{:.0} GiB", kib / 1048576.0));
+    format!("{cores} threads, {mem}, {cpu}")
+}

@@ -1,0 +1,157 @@
+//! `btf texture FILE --light I --view J -o OUT.png`: one (light, view) texture as an image.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use btf_io::{Direction, ReadOptions, Sampling};
+
+use super::{emit, parse_angles};
+
+/// Write the texture at one (light, view) pair as an image.
+#[derive(Debug, clap::Args)]
+#[command(
+    group(clap::ArgGroup::new("light_choice").required(true).args(["light", "light_dir"])),
+    group(clap::ArgGroup::new("view_choice").required(true).args(["view", "view_dir"])),
+    after_help = "Examples:\n  \
+        btf texture material.btf --light 0 --view 0 -o top.png\n  \
+        btf texture material.btf --light-dir 60,270 --view-dir 0,0 -o grazing.png\n  \
+        btf texture material.btf --light 5 --view 0 --exposure 4 -o bright.png\n\n\
+        PNG output is linear RGB scaled by the exposure and encoded as 8-bit sRGB;\n\
+        stored row 0 is the top row of the image."
+)]
+pub struct Args {
+    /// The file.
+    pub file: PathBuf,
+    /// Light index into the file's light sampling.
+    #[arg(long, value_name = "I")]
+    pub light: Option<usize>,
+    /// View index into the file's view sampling.
+    #[arg(long, value_name = "J")]
+    pub view: Option<usize>,
+    /// Light direction θ,φ in degrees; the nearest sampled light is used.
+    #[arg(long, value_name = "θ,φ", value_parser = parse_angles, allow_hyphen_values = true)]
+    pub light_dir: Option<[f64; 2]>,
+    /// View direction θ,φ in degrees; the nearest sampled view is used.
+    #[arg(long, value_name = "θ,φ", value_parser = parse_angles, allow_hyphen_values = true)]
+    pub view_dir: Option<[f64; 2]>,
+    /// Output image (.png).
+    #[arg(short, long, value_name = "OUT")]
+    pub output: PathBuf,
+    /// Multiply linear values by this before encoding (default: the 99th percentile of the
+    /// brightest channel maps to 1).
+    #[arg(long, value_name = "E")]
+    pub exposure: Option<f64>,
+}
+
+/// The index of `index` or of the direction nearest to `angles`, logged.
+fn pick(
+    s: &Sampling,
+    index: Option<usize>,
+    angles: Option<[f64; 2]>,
+    what: &str,
+) -> anyhow::Result<usize> {
+    if let Some(i) = index {
+        if i >= s.len() {
+            bail!(
+                "{what} index {i} is out of range: the file has {} {what}s (0..{})",
+                s.len(),
+                s.len()
+            );
+        }
+        return Ok(i);
+    }
+    let [theta, phi] = angles.context("a direction or an index is required")?;
+    let (i, angle) =
+        s.nearest(&Direction::from_degrees(theta, phi)).context("the file has no directions")?;
+    let [t, p] = s.direction(i).degrees();
+    log::info!(
+        "{what} ({theta}°, {phi}°): nearest is {what} {i} at ({t:.1}°, {p:.1}°), {:.2}° away",
+        angle.to_degrees()
+    );
+    Ok(i)
+}
+
+/// Linear → sRGB-encoded 8 bits.
+fn srgb8(v: f64) -> u8 {
+    let v = v.clamp(0.0, 1.0);
+    let e = if v <= 0.0031308 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
+    (e * 255.0).round() as u8
+}
+
+/// Writes an `H×W` image of 1 or 3 linear channels as an 8-bit sRGB PNG.
+fn write_png(
+    path: &Path,
+    planes: &[ndarray::Array2<f32>],
+    exposure: Option<f64>,
+) -> anyhow::Result<f64> {
+    let (h, w) = planes[0].dim();
+    let exposure = match exposure {
+        Some(e) if e.is_finite() && e > 0.0 => e,
+        Some(e) => bail!("the exposure must be positive, got {e}"),
+        None => {
+            let mut peak: Vec<f32> = (0..h * w)
+                .map(|i| planes.iter().map(|p| p[[i / w, i % w]]).fold(0f32, f32::max))
+                .collect();
+            peak.sort_by(f32::total_cmp);
+            let p99 = f64::from(peak[(peak.len() - 1) * 99 / 100]);
+            if p99 > 0.0 { 1.0 / p99 } else { 1.0 }
+        }
+    };
+    let pixels: Vec<u8> = (0..h * w)
+        .flat_map(|i| planes.iter().map(move |p| srgb8(f64::from(p[[i / w, i % w]]) * exposure)))
+        .collect();
+    let (w32, h32) = (u32::try_from(w)?, u32::try_from(h)?);
+    let color = if planes.len() == 3 {
+        image::ExtendedColorType::Rgb8
+    } else {
+        image::ExtendedColorType::L8
+    };
+    let mut encoded = Vec::new();
+    image::ImageEncoder::write_image(
+        image::codecs::png::PngEncoder::new(&mut encoded),
+        &pixels,
+        w32,
+        h32,
+        color,
+    )
+    .context("encoding the PNG")?;
+    btf_io::write_atomic(path, &encoded)?;
+    Ok(exposure)
+}
+
+/// Runs `btf texture`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let info = btf_io::inspect(&args.file)?;
+    let light = pick(&info.lights, args.light, args.light_dir, "light")?;
+    let view = pick(&info.views, args.view, args.view_dir, "view")?;
+    let ext = args.output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("png") => {}
+        // The slot for OpenEXR output (btf_io's exr module).
+        Some("exr") => bail!("EXR output is not implemented yet; write a .png"),
+        _ => bail!("cannot tell the image format of {}; use .png", args.output.display()),
+    }
+    let options = ReadOptions {
+        lights: Some(vec![light]),
+        views: Some(vec![view]),
+        ..ReadOptions::default()
+    };
+    let btf = btf_io::read(&args.file, &options)?;
+    let planes: Vec<_> = match btf.channel_count() {
+        1 => vec![btf.texture(0, 0, 0)],
+        3 => (0..3).map(|c| btf.texture(c, 0, 0)).collect(),
+        n => bail!("a PNG holds 1 or 3 channels, {} has {n}", args.file.display()),
+    };
+    let exposure = write_png(&args.output, &planes, args.exposure)?;
+    let (l, v) = (info.lights.direction(light).degrees(), info.views.direction(view).degrees());
+    emit(&format!(
+        "wrote {} ({}×{}, light {light} at ({:.1}°, {:.1}°), view {view} at ({:.1}°, {:.1}°), exposure {exposure:.4})\n",
+        args.output.display(),
+        btf.width(),
+        btf.height(),
+        l[0],
+        l[1],
+        v[0],
+        v[1]
+    ))
+}

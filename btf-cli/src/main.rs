@@ -1,0 +1,103 @@
+//! `btf`: the sparse-btf command line.
+//!
+//! One verb per subcommand (`src/commands/<verb>.rs`, each an `Args` struct and a `run`
+//! function). Results go to stdout (`--json` where offered, with stable field names),
+//! progress bars and logs to stderr; an error is one `error: …` line (with its causes) and
+//! exit status 2; a closed stdout (`btf info x | head`) ends quietly with status 0.
+
+#![allow(clippy::print_stdout, clippy::print_stderr)]
+
+mod commands;
+mod progress;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Measure a material's BTF sparsely and reconstruct the rest; inspect and convert BTF files.
+#[derive(Debug, Parser)]
+#[command(
+    name = "btf",
+    version,
+    propagate_version = true,
+    after_help = "Examples:\n  \
+        btf info material.btf\n  \
+        btf convert measured.bdi material.btf --components 64\n  \
+        btf texture material.btf --light-dir 0,0 --view-dir 45,90 -o front.png\n  \
+        btf abrdf material.btf --texel 10,20 --json\n\n\
+        Logging: -v (info), -vv (debug); RUST_LOG overrides."
+)]
+struct Cli {
+    /// Worker threads for the parallel parts (default: all cores, or RAYON_NUM_THREADS).
+    #[arg(long, global = true, value_name = "N")]
+    threads: Option<usize>,
+
+    /// More log output on stderr: -v info, -vv debug, -vvv trace.
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    verbose: u8,
+
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The verbs.
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Show what a BTF file's header says: format, size, channels, samplings, components.
+    Info(commands::info::Args),
+    /// Convert between BTF formats, optionally cropping and truncating components.
+    Convert(commands::convert::Args),
+    /// Write the texture at one (light, view) pair as an image.
+    Texture(commands::texture::Args),
+    /// Print one texel's ABRDF (every light × view value).
+    Abrdf(commands::abrdf::Args),
+    /// Render the material on a plane, sphere, cylinder or draped cloth.
+    Render(commands::render::Args),
+    /// Run the paper's experiment on the built-in database and write a report.
+    Demo(commands::demo::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let level = match cli.verbose {
+        0 => "warn",
+        1 => "info",
+        2 => "debug",
+        _ => "trace",
+    };
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level))
+        .target(env_logger::Target::Stderr)
+        .format_timestamp(None)
+        .init();
+    if let Some(n) = cli.threads {
+        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
+            eprintln!("error: cannot set up {n} threads: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    let result = match cli.command {
+        Command::Info(args) => commands::info::run(args),
+        Command::Convert(args) => commands::convert::run(args),
+        Command::Texture(args) => commands::texture::run(args),
+        Command::Abrdf(args) => commands::abrdf::run(args),
+        Command::Render(args) => commands::render::run(args),
+        Command::Demo(args) => commands::demo::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Whether the error is stdout having been closed by the reader (`| head`).
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|cause| {
+        cause
+            .downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
