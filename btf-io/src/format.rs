@@ -580,3 +580,29 @@ impl MaterialSource for FileSource {
         read(&self.paths[index], &self.options)
     }
 }
+
+#[cfg(test)]
+mod timing_probe {
+    #[test]
+    fn probe() {
+        use std::time::Instant;
+        let dome = crate::Sampling::ubo_dome151();
+        let n = 1024;
+        let mut btf = crate::Btf::zeros(n, 1, crate::Btf::rgb_names(), dome.clone(), dome, &crate::Limits::default()).unwrap();
+        for (i, v) in btf.data_mut().iter_mut().enumerate() { *v = -3.0 + (i % 100) as f32 * 0.001; }
+        let len = btf.data().len();
+        let t = Instant::now();
+        super::apply_color_model(&mut btf, &btf_color::ColorModel::YlogUdivYVdivY);
+        let a = t.elapsed();
+        let t = Instant::now();
+        let mut s = 0.0f64;
+        for v in btf.data() { s += (*v as f64).exp(); }
+        let b = t.elapsed();
+        let t = Instant::now();
+        let plane = len / 3;
+        let d = btf.data_mut();
+        for i in 0..plane { let r = btf_color::decode_model11([d[i], d[plane + i], d[2*plane+i]]); d[i] = r[0]; d[plane+i] = r[1]; d[2*plane+i]=r[2]; }
+        let c = t.elapsed();
+        panic!("{len} values: apply {a:?}, exp loop {b:?} ({s}), serial decode_model11 {c:?}");
+    }
+}

@@ -36,6 +36,7 @@
 use std::path::{Component, Path, PathBuf};
 
 use ndarray::{Array3, Axis};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::{
@@ -222,29 +223,40 @@ pub fn write_exr_dir_with(
         Err(e) => return Err(Error::io(&manifest_path, e)),
     }
     let exr_options = ExrOptions { pixel: options.pixel, comment: None };
+    // Images are independent files: encode and write them in parallel; report the first
+    // failure in pair order.
+    let written: Vec<Result<(ManifestEntry, Vec<String>)>> = pairs
+        .par_iter()
+        .map(|&(l, v)| {
+            let file = entry_file_name(l, v, nl, nv);
+            let image = PlanarImage::from_texture(btf, l, v);
+            let (ld, vd) =
+                (btf.lights().direction(l).degrees(), btf.views().direction(v).degrees());
+            let comment = format!(
+                "light {l} (theta {:.4}, phi {:.4} deg), view {v} (theta {:.4}, phi {:.4} deg)",
+                ld[0], ld[1], vd[0], vd[1]
+            );
+            write_exr_image(
+                &dir.join(&file),
+                &image,
+                &ExrOptions { comment: Some(comment), ..exr_options.clone() },
+            )?;
+            let entry = ManifestEntry {
+                file,
+                light: ld,
+                view: vd,
+                light_index: Some(l),
+                view_index: Some(v),
+            };
+            Ok((entry, image.channels))
+        })
+        .collect();
     let mut entries = Vec::with_capacity(pairs.len());
     let mut channels = Vec::new();
-    for &(l, v) in pairs {
-        let file = entry_file_name(l, v, nl, nv);
-        let image = PlanarImage::from_texture(btf, l, v);
-        let (ld, vd) = (btf.lights().direction(l).degrees(), btf.views().direction(v).degrees());
-        let comment = format!(
-            "light {l} (theta {:.4}, phi {:.4} deg), view {v} (theta {:.4}, phi {:.4} deg)",
-            ld[0], ld[1], vd[0], vd[1]
-        );
-        write_exr_image(
-            &dir.join(&file),
-            &image,
-            &ExrOptions { comment: Some(comment), ..exr_options.clone() },
-        )?;
-        channels = image.channels;
-        entries.push(ManifestEntry {
-            file,
-            light: ld,
-            view: vd,
-            light_index: Some(l),
-            view_index: Some(v),
-        });
+    for r in written {
+        let (entry, names) = r?;
+        entries.push(entry);
+        channels = names;
     }
     let mut parameters = options.parameters.clone();
     let pixel = match options.pixel {
@@ -374,8 +386,7 @@ pub fn read_exr_dir(dir: &Path, limits: &Limits) -> Result<MeasuredSet> {
         manifest.entries.len() as u128 * nc as u128 * w as u128 * h as u128,
         4,
     )?;
-    let mut entries = Vec::with_capacity(manifest.entries.len());
-    for e in &manifest.entries {
+    let read = |e: &ManifestEntry| -> Result<MeasuredImage> {
         let path = dir.join(&e.file);
         if !path.is_file() {
             return Err(Error::invalid(
@@ -399,15 +410,18 @@ pub fn read_exr_dir(dir: &Path, limits: &Limits) -> Result<MeasuredSet> {
             })?;
             image.index_axis_mut(Axis(0), c).assign(&img.data.index_axis(Axis(0), src));
         }
-        entries.push(MeasuredImage {
+        Ok(MeasuredImage {
             file: e.file.clone(),
             light: Direction::from_degrees(e.light[0], e.light[1]),
             view: Direction::from_degrees(e.view[0], e.view[1]),
             light_index: e.light_index,
             view_index: e.view_index,
             image,
-        });
-    }
+        })
+    };
+    // Independent files, read in parallel; the first failure in manifest order is reported.
+    let read: Vec<Result<MeasuredImage>> = manifest.entries.par_iter().map(read).collect();
+    let entries = read.into_iter().collect::<Result<Vec<_>>>()?;
     Ok(MeasuredSet {
         source,
         width: w,
@@ -565,16 +579,19 @@ impl MeasuredSet {
         let Product { lights, views, indices: idx } = self.product()?;
         let (w, h) = (self.width, self.height);
         let mut btf = Btf::zeros(w, h, self.channels.clone(), lights, views, limits)?;
-        for (e, (l, v)) in self.entries.into_iter().zip(idx) {
-            let pair = btf.pair_index(l, v);
-            for c in 0..btf.channel_count() {
-                for y in 0..h {
-                    for x in 0..w {
-                        btf.abrdf_mut(c, x, y)[pair] = e.image[[c, y, x]];
-                    }
-                }
-            }
+        // Gather per texel (its ABRDF is contiguous) rather than scatter per image: each
+        // image is then read sequentially and each ABRDF written once, in parallel.
+        let n = btf.pairs();
+        let nl = btf.lights().len();
+        let mut by_pair: Vec<&[f32]> = vec![&[]; n];
+        for (e, &(l, v)) in self.entries.iter().zip(&idx) {
+            by_pair[v * nl + l] = e.image.as_slice().expect("images are in standard layout");
         }
+        btf.data_mut().par_chunks_mut(n).with_min_len(256).enumerate().for_each(|(ct, abrdf)| {
+            for (dst, img) in abrdf.iter_mut().zip(&by_pair) {
+                *dst = img[ct];
+            }
+        });
         Ok(btf)
     }
 }

@@ -395,12 +395,16 @@ pub fn read_ubo2003_with(
 ) -> Result<Btf> {
     let limits = &options.limits;
     let mut archive = open(path)?;
-    let listing = list(path, &mut archive)?;
+    let mut listing = list(path, &mut archive)?;
     let nl = listing.lights.len();
     let light_pos: BTreeMap<(u16, u16), usize> =
         listing.lights.iter().enumerate().map(|(i, &d)| (d, i)).collect();
     let view_pos: BTreeMap<(u16, u16), usize> =
         listing.views.iter().enumerate().map(|(i, &d)| (d, i)).collect();
+    // Members in pair order (v·nL + l): a batch is then a run of consecutive pairs, which
+    // is contiguous in every texel's ABRDF.
+    let pair_of = |m: &Member| view_pos[&m.view] * nl + light_pos[&m.light];
+    listing.members.sort_by_key(pair_of);
     let lut: Option<[f32; 256]> =
         options.srgb.then(|| std::array::from_fn(|v| srgb_to_linear(v as f32 / 255.0)));
 
@@ -408,9 +412,9 @@ pub fn read_ubo2003_with(
     // anything else is decoded.
     let first = &listing.members[0];
     let bytes = read_member(path, &mut archive, first, limits)?;
-    let img = decode(&bytes, listing.kind, lut.as_ref(), &image_limits(limits, None))
+    let first_img = decode(&bytes, listing.kind, lut.as_ref(), &image_limits(limits, None))
         .map_err(|e| Error::invalid(path, first.offset, format!("member {:?}: {e}", first.name)))?;
-    let (w, h) = (img.width, img.height);
+    let (w, h) = (first_img.width, first_img.height);
     let crop = options.crop.unwrap_or(Crop::full(w, h));
     crop.check(w, h)?;
     let mut btf = Btf::zeros(
@@ -426,56 +430,60 @@ pub fn read_ubo2003_with(
         Ubo2003Kind::Hdr => "ATRIUM image archive (Radiance HDR)".into(),
     };
     let (n, texels) = (btf.pairs(), btf.texels());
-    let scatter = |btf: &mut Btf, m: &Member, img: Decoded| -> Result<()> {
-        if (img.width, img.height) != (w, h) {
-            return Err(Error::invalid(
-                path,
-                m.offset,
-                format!(
-                    "member {:?} is {}×{}, the first image {:?} is {w}×{h}",
-                    m.name, img.width, img.height, first.name
-                ),
-            ));
-        }
-        let pair = view_pos[&m.view] * nl + light_pos[&m.light];
-        let data = btf.data_mut();
-        for c in 0..3 {
-            for y in 0..crop.height {
-                let src_row = ((crop.y + y) * w + crop.x) * 3 + c;
-                let dst_row = (c * texels + y * crop.width) * n + pair;
-                for x in 0..crop.width {
-                    data[dst_row + x * n] = img.rgb[src_row + x * 3];
-                }
-            }
-        }
-        Ok(())
-    };
-    let stop = || {
-        progress.finish();
-        Err(Error::Argument(format!("{}: reading stopped on request", path.display())))
-    };
-    progress.begin("reading UBO2003 images", listing.members.len() as u64);
-    scatter(&mut btf, first, img)?;
-    if progress.advance(1) == Flow::Stop {
-        return stop();
-    }
     let img_limits = image_limits(limits, Some((w, h)));
-    for batch in listing.members[1..].chunks(BATCH) {
+    progress.begin("reading UBO2003 images", listing.members.len() as u64);
+    let mut first_img = Some(first_img);
+    for (b, batch) in listing.members.chunks(BATCH).enumerate() {
         let raw = batch
             .iter()
-            .map(|m| read_member(path, &mut archive, m, limits))
+            .enumerate()
+            .map(|(k, m)| {
+                if b == 0 && k == 0 {
+                    Ok(Vec::new())
+                } else {
+                    read_member(path, &mut archive, m, limits)
+                }
+            })
             .collect::<Result<Vec<_>>>()?;
         let decoded: Vec<_> = raw
             .par_iter()
-            .map(|bytes| decode(bytes, listing.kind, lut.as_ref(), &img_limits))
+            .enumerate()
+            .map(|(k, bytes)| match (b, k) {
+                (0, 0) => Ok(None),
+                _ => decode(bytes, listing.kind, lut.as_ref(), &img_limits).map(Some),
+            })
             .collect();
+        let mut images = Vec::with_capacity(batch.len());
         for (m, d) in batch.iter().zip(decoded) {
-            let img =
-                d.map_err(|e| Error::invalid(path, m.offset, format!("member {:?}: {e}", m.name)))?;
-            scatter(&mut btf, m, img)?;
-            if progress.advance(1) == Flow::Stop {
-                return stop();
+            let img = d
+                .map_err(|e| Error::invalid(path, m.offset, format!("member {:?}: {e}", m.name)))?
+                .or_else(|| first_img.take())
+                .ok_or_else(|| Error::Argument("the first image was used twice".into()))?;
+            if (img.width, img.height) != (w, h) {
+                return Err(Error::invalid(
+                    path,
+                    m.offset,
+                    format!(
+                        "member {:?} is {}×{}, the first image {:?} is {w}×{h}",
+                        m.name, img.width, img.height, first.name
+                    ),
+                ));
             }
+            images.push(img);
+        }
+        // Gather: every texel's ABRDF gets this batch's consecutive pairs p0.. in one run.
+        let p0 = pair_of(&batch[0]);
+        btf.data_mut().par_chunks_mut(n).with_min_len(256).enumerate().for_each(|(ct, abrdf)| {
+            let (c, t) = (ct / texels, ct % texels);
+            let (y, x) = (t / crop.width, t % crop.width);
+            let src = ((crop.y + y) * w + crop.x + x) * 3 + c;
+            for (dst, img) in abrdf[p0..p0 + images.len()].iter_mut().zip(&images) {
+                *dst = img.rgb[src];
+            }
+        });
+        if progress.advance(batch.len() as u64) == Flow::Stop {
+            progress.finish();
+            return Err(Error::Argument(format!("{}: reading stopped on request", path.display())));
         }
     }
     progress.finish();
