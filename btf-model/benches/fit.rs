@@ -48,21 +48,37 @@ fn fitters() -> Vec<(String, Fitter)> {
     v
 }
 
+/// The relative projection error of `d` on `u`, all in f64 (the f32 products would
+/// limit it to ~0.1 % at these sizes, about the differences being measured).
+fn error64(u: &Array2<f32>, d: &Array2<f64>) -> f64 {
+    let u = u.mapv(f64::from);
+    let c = btf_linalg::matmul(u.t(), d.view());
+    let r = d - &btf_linalg::matmul(u.view(), c.view());
+    (r.iter().map(|x| x * x).sum::<f64>() / d.iter().map(|x| x * x).sum::<f64>()).sqrt()
+}
+
+/// The Eckart–Young optimum from the f64 singular values, then each fitter's error.
 fn accuracy_table(d: &Array2<f32>, k: usize) {
-    let t = Instant::now();
-    let exact = Fitter::ExactSvd.fit(d.view(), k, 0).unwrap();
-    let exact_s = t.elapsed().as_secs_f64();
-    let best = exact.projection_error(d.view()).unwrap();
+    let d64 = d.mapv(f64::from);
+    let s = btf_linalg::singular_values(d64.view()).unwrap();
+    let total: f64 = s.iter().map(|x| x * x).sum();
+    let best = (s.iter().skip(k).map(|x| x * x).sum::<f64>() / total).sqrt();
     eprintln!(
-        "accuracy {}×{} → {k}: exact SVD {exact_s:.2} s, optimum projection error {best:.5}",
+        "accuracy {}×{} → {k}: optimum projection error {best:.6} (f64 SVD)",
         d.nrows(),
         d.ncols()
     );
-    for (name, fitter) in fitters() {
+    let mut all = fitters();
+    all.push((
+        "em-pca-tol1e-4".into(),
+        Fitter::EmPca(EmPcaParams { tolerance: 1e-4, ..EmPcaParams::default() }),
+    ));
+    all.push(("exact".into(), Fitter::ExactSvd));
+    for (name, fitter) in all {
         let t = Instant::now();
         let space = fitter.fit(d.view(), k, 1).unwrap();
         let secs = t.elapsed().as_secs_f64();
-        let err = space.projection_error(d.view()).unwrap();
+        let err = error64(&space.basis, &d64);
         let extra = match fitter {
             Fitter::EmPca(p) => {
                 format!(", {} iterations", p.fit_with_report(d.view(), k, 1).unwrap().1.iterations)
@@ -70,7 +86,7 @@ fn accuracy_table(d: &Array2<f32>, k: usize) {
             _ => String::new(),
         };
         eprintln!(
-            "  {name:>15}: {secs:.3} s, error {err:.5} ({:+.3} % vs optimum){extra}",
+            "  {name:>15}: {secs:.3} s, error {err:.6} ({:+.3} % vs optimum){extra}",
             100.0 * (err / best - 1.0)
         );
     }
@@ -97,14 +113,16 @@ fn bench_fit(c: &mut Criterion) {
     group.finish();
 }
 
-/// EM-PCA with 1 and 6 M-steps (tolerance 0): the difference over 5 is one iteration,
-/// `4nmk + 4nk² + 2mk²` flops (UᵀD, DCᵀ, UᵀU, Z·H⁻¹, CCᵀ).
+/// EM-PCA with 1 and 6 M-steps (tolerance 0): the difference over 5 is one iteration.
+/// Its useful work is the two GEMMs `UᵀD` and `D·Q_C`, `4nmk` flops; the two thin QRs and
+/// the f64 stopping check are overhead, so GFLOP/s = 4nmk / time is the hot path's rate
+/// to compare with the `gemm` group.
 fn bench_em_iteration(c: &mut Criterion) {
     let mut group = c.benchmark_group("em_pca_iterations");
     group.sample_size(10);
     for (n, m, k) in SIZES {
         let d = data(n, m, 42);
-        let flops = (4 * n * m * k + 4 * n * k * k + 2 * m * k * k) as u64;
+        let flops = (4 * n * m * k) as u64;
         eprintln!("EM-PCA iteration {n}×{m}→{k}: {flops} flops");
         for iters in [1usize, 6] {
             let p = EmPcaParams { max_iterations: iters, tolerance: 0.0 };

@@ -9,9 +9,7 @@
 //! Every fitter clamps `k` to `min(rows, columns)`. All three see the data only through
 //! matrix products (EM-PCA, randomized) or one SVD (exact), never form `DDᵀ`.
 
-use btf_linalg::{
-    matmul, matmul_into, orthonormalize, symmetric_eigen, thin_svd, truncated_svd_randomized,
-};
+use btf_linalg::{matmul, matmul_into, orthonormalize, thin_svd, truncated_svd_randomized};
 use ndarray::{Array1, Array2, ArrayView2, Axis, ShapeBuilder, Zip, s};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -21,25 +19,31 @@ use serde::{Deserialize, Serialize};
 use crate::eigen::to_column_major;
 use crate::{EigenSpace, Error, Result};
 
-/// EM-PCA (Roweis 1998, the zero-noise limit): starting from a seeded Gaussian `U`
-/// (orthonormalised), alternate
+/// EM-PCA (Roweis 1998, the zero-noise limit): starting from a seeded Gaussian `U`,
+/// alternate
 ///
 /// ```text
 /// E-step  C = (UᵀU)⁻¹ Uᵀ D        (k×m)
 /// M-step  U = D Cᵀ (CCᵀ)⁻¹        (n×k)
 /// ```
 ///
-/// with the `k×k` Gram matrices and their inverses in f64 (symmetric eigendecomposition,
-/// eigenvalues below the rounding level dropped, so rank-deficient data do not break it),
-/// then orthonormalise `U` and take the SVD of the small `QᵀD` for the basis and the
-/// singular values.
+/// then take the SVD of the small `UᵀD` for the basis and the singular values.
+///
+/// **Numerics** (a decision, ARCHITECTURE.md): the factors `(UᵀU)⁻¹` and `(CCᵀ)⁻¹` only
+/// change the basis *within* the subspaces the iteration moves through, so they are
+/// replaced by orthonormalisation (thin QR): `U` is kept orthonormal, so `C = UᵀD`, and the
+/// M-step is `U = orth(D · orth(Cᵀ))`, which spans exactly Roweis' `D Cᵀ (CCᵀ)⁻¹`. Taken
+/// literally in f32, `D Cᵀ (CCᵀ)⁻¹` multiplies by a matrix of condition `(σ₁/σ_k)²`
+/// (10⁵–10⁸ for uncentred BTF data) and the small directions drown in rounding; measured:
+/// the literal form stalls at +1.4 % above the optimal projection error where this one
+/// reaches +0.2 % (1024×441 → 50, bench `fit`).
 ///
 /// **Stopping rule**: after each E-step the squared relative projection error
-/// `‖D_S − U C_S‖² / ‖D_S‖²` of a fixed subset `S` of columns (every `⌈m/256⌉`-th, so
-/// 256–511 of them, or all) is computed in f64; the iteration stops when one M-step lowered
+/// `‖D_S − U UᵀD_S‖² / ‖D_S‖²` of a fixed subset `S` of columns (every `⌈m/128⌉`-th, so
+/// 128–255 of them, or all) is computed in f64; the iteration stops when one M-step lowered
 /// it by at most `tolerance` times its value, or after `max_iterations` M-steps. (The
-/// captured energy `tr(CᵀUᵀD)` would come for free, but for uncentred data it is
-/// `‖D‖²(1 − ε²)` with `ε²` ~ 1e-5: its f32 rounding swamps the changes the rule must see.)
+/// captured energy `‖C‖²` would come for free, but for uncentred data it is `‖D‖²(1 − ε²)`
+/// with `ε²` ~ 1e-5, and its f32 rounding swamps the changes the rule must see.)
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EmPcaParams {
     /// Most M-steps (default 50).
@@ -103,8 +107,7 @@ impl EmPcaParams {
         self.check()?;
         let k = clamp_k("EM-PCA", data, k)?;
         let (n, m) = data.dim();
-        let total: f64 = data.iter().map(|&x| f64::from(x).powi(2)).sum();
-        if !total.is_finite() {
+        if data.iter().any(|x| !x.is_finite()) {
             return Err(Error::InvalidParameter {
                 what: "EM-PCA",
                 reason: "data hold NaN or infinity".into(),
@@ -114,7 +117,7 @@ impl EmPcaParams {
         let start = Array2::<f32>::from_shape_simple_fn((n, k).f(), || rng.sample(StandardNormal));
         let mut u = orthonormalize(start.view());
         // The monitored columns, in f64.
-        let stride = m.div_ceil(256).max(1);
+        let stride = m.div_ceil(128).max(1);
         let subset: Vec<usize> = (0..m).step_by(stride).collect();
         let ds = to_column_major(data.select(Axis(1), &subset).view()).mapv(f64::from);
         let ds_norm2: f64 = ds.iter().map(|x| x * x).sum();
@@ -122,13 +125,10 @@ impl EmPcaParams {
         let (mut iterations, mut converged) = (0, false);
         let mut last: f64;
         loop {
-            // E-step.
+            // Stopping rule on the subset, in f64.
             let u64 = u.mapv(f64::from);
-            let ginv = spd_pinv(matmul(u64.t(), u64.view()), f64::EPSILON * k as f64)?;
-            let c = matmul(ginv.view(), matmul(u.t(), data).mapv(f64::from).view());
-            // Stopping rule on the subset, all in f64.
-            let cs = matmul(ginv.view(), matmul(u64.t(), ds.view()).view());
             let mut rs = ds.clone();
+            let cs = matmul(u64.t(), ds.view());
             matmul_into(-1.0, u64.view(), cs.view(), 1.0, rs.view_mut());
             let err2 =
                 if ds_norm2 > 0.0 { rs.iter().map(|x| x * x).sum::<f64>() / ds_norm2 } else { 0.0 };
@@ -143,12 +143,10 @@ impl EmPcaParams {
                 break;
             }
             previous = Some(err2);
-            // M-step.
-            let h = matmul(c.view(), c.t());
-            let hinv = spd_pinv(h, f64::EPSILON * k as f64)?.mapv(|x| x as f32);
-            let c32 = c.mapv(|x| x as f32);
-            let z = matmul(data, c32.t());
-            u = matmul(z.view(), hinv.view());
+            // E-step (U orthonormal: C = UᵀD), then the M-step's span.
+            let c = matmul(u.t(), data);
+            let qc = orthonormalize(c.t());
+            u = orthonormalize(matmul(data, qc.view()).view());
             iterations += 1;
         }
         log::debug!("EM-PCA {n}×{m} → {k}: {iterations} iterations, converged {converged}");
@@ -317,20 +315,6 @@ fn clamp_k(what: &'static str, data: ArrayView2<'_, f32>, k: usize) -> Result<us
         );
     }
     Ok(k.min(r))
-}
-
-/// Pseudo-inverse of a symmetric positive semi-definite matrix through its
-/// eigendecomposition; eigenvalues at or below `rel · λmax` count as zero.
-fn spd_pinv(a: Array2<f64>, rel: f64) -> Result<Array2<f64>> {
-    let (w, v) = symmetric_eigen(a.view())?;
-    let wmax = w.iter().fold(0.0f64, |acc, &x| acc.max(x));
-    let cutoff = rel * wmax;
-    let mut vs = v.clone();
-    for (mut col, &lambda) in vs.columns_mut().into_iter().zip(&w) {
-        let inv = if lambda > cutoff { 1.0 / lambda } else { 0.0 };
-        col.mapv_inplace(|x| x * inv);
-    }
-    Ok(matmul(vs.view(), v.t()))
 }
 
 /// Orthonormalises `u` and rotates it to the singular vectors of `QᵀD`: the basis and

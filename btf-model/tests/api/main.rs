@@ -4,3 +4,5 @@ mod cluster;
 mod common;
 mod fitters;
 mod merging;
+mod python;
+mod factors;
