@@ -465,6 +465,40 @@ mod tests {
         );
     }
 
+    /// Empty circumcircles (to `margin`) and exact tiling of the virtual polygon.
+    fn assert_delaunay(it: &DirectionInterpolator, margin: f64) {
+        let pts = it.points();
+        for t in it.triangles() {
+            let (c, r) = circumcircle(pts[t[0]], pts[t[1]], pts[t[2]]);
+            for (i, p) in pts.iter().enumerate() {
+                if !t.contains(&i) {
+                    let dist = (p[0] - c[0]).hypot(p[1] - c[1]);
+                    assert!(dist >= r - margin, "point {i} inside the circumcircle of {t:?}");
+                }
+            }
+        }
+        let n = pts.len() - it.real_count();
+        let area: f64 = it.triangles().map(|t| orient(pts[t[0]], pts[t[1]], pts[t[2]]) / 2.0).sum();
+        let r = it.virtual_radius();
+        let polygon = n as f64 / 2.0 * r * r * (2.0 * std::f64::consts::PI / n as f64).sin();
+        assert!((area - polygon).abs() < 1e-11, "{area} vs {polygon}");
+        assert_eq!(it.triangles().len(), 2 * pts.len() - 2 - n);
+    }
+
+    #[test]
+    fn ring_samplings_of_every_shape_triangulate() {
+        // Rings are full of co-circular points (and of isosceles trapezoids between rings of
+        // equal count); every regular hemisphere up to 8 rings × 48 must still tile the hull.
+        for rings in 1..=8 {
+            for outer in [3, 6, 7, 12, 24, 48] {
+                let s = Sampling::regular_hemisphere(rings, outer);
+                let it = DirectionInterpolator::new(&s).unwrap();
+                assert_delaunay(&it, 1e-9);
+            }
+        }
+        assert_delaunay(&DirectionInterpolator::new(&Sampling::ubo2003_81()).unwrap(), 1e-9);
+    }
+
     #[test]
     fn small_samplings_get_at_least_ten_virtual_directions() {
         let hemi = Sampling::regular_hemisphere(2, 6);
