@@ -31,6 +31,9 @@ fn main() {
     println!("model + rows: {:.1} s", t.elapsed().as_secs_f64());
     let t = Instant::now();
     let mut fast = Alg1Run::new(rows.clone(), ns, 3, Alg1Method::Fast).unwrap();
+    if let Some(&limit) = args.get(4) {
+        fast.set_pending_limit(limit).unwrap();
+    }
     println!("fast setup: {:.2} s, κ = {}", t.elapsed().as_secs_f64(), fast.kappa());
     let t = Instant::now();
     let mut acc_time = 0.0;

@@ -43,6 +43,10 @@ pub(crate) trait KappaTracker: Send {
     fn propose(&mut self, slot: usize, added: usize) -> Result<f64>;
     /// Makes the last proposal the current selection.
     fn commit(&mut self) -> Result<()>;
+    /// Tuning of the fast tracker (columns of pending updates before a rebase).
+    fn set_pending_limit(&mut self, _limit: usize) -> Result<()> {
+        Ok(())
+    }
 }
 
 struct NaiveKappa {
@@ -133,6 +137,16 @@ impl Alg1Run {
     /// `κ` of the current selection.
     pub fn kappa(&self) -> f64 {
         self.tracker.kappa()
+    }
+
+    /// Fast method only: how many columns of accepted updates to keep before
+    /// re-diagonalising (default `min(96, k/4)`); for tuning and benches.
+    ///
+    /// # Errors
+    /// A linear-algebra failure of the re-diagonalisation.
+    #[doc(hidden)]
+    pub fn set_pending_limit(&mut self, limit: usize) -> Result<()> {
+        self.tracker.set_pending_limit(limit)
     }
 
     /// The selected pair rows `v·nL + l`, in slot order.

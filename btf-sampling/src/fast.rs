@@ -34,7 +34,8 @@ use crate::alg1::KappaTracker;
 use crate::rows::kappa_from_extremes;
 use crate::{PairRows, Result};
 
-/// Columns of accepted-but-not-rediagonalised updates kept before a rebase.
+/// Columns of accepted-but-not-rediagonalised updates kept before a rebase, at most
+/// (the limit is also at most `k/4`: small models rebase at once, it is cheap there).
 pub const MAX_PENDING_RANK: usize = 96;
 
 #[doc(hidden)]
@@ -53,6 +54,7 @@ pub struct FastKappa {
     w: Array2<f64>,
     d: Vec<f64>,
     pending_cols: usize,
+    pending_limit: usize,
     /// Columns: the proposed pair's p² rows, then the removed pair's (k × 2p²).
     x: Array2<f64>,
     proposal: Option<(usize, usize, f64)>,
@@ -73,6 +75,7 @@ impl FastKappa {
             w: Array2::zeros((k, 0).f()),
             d: Vec::new(),
             pending_cols: 0,
+            pending_limit: MAX_PENDING_RANK.min(k / 4),
             x: Array2::zeros((k, 2 * t).f()),
             proposal: None,
         };
@@ -87,7 +90,7 @@ impl FastKappa {
         self.neg_lambda = self.lambda.iter().map(|&l| -l).collect();
         self.q = q;
         let (k, t) = (self.rows.components(), self.rows.texels());
-        self.w = Array2::zeros((k, MAX_PENDING_RANK + 2 * t).f());
+        self.w = Array2::zeros((k, self.pending_limit + 4 * t).f());
         self.d.clear();
         self.pending_cols = 0;
         Ok(())
@@ -134,6 +137,11 @@ impl KappaTracker for FastKappa {
         Ok(kappa)
     }
 
+    fn set_pending_limit(&mut self, limit: usize) -> Result<()> {
+        self.pending_limit = limit;
+        self.rebase()
+    }
+
     fn commit(&mut self) -> Result<()> {
         let Some((slot, added, kappa)) = self.proposal.take() else { return Ok(()) };
         let t = self.rows.texels();
@@ -147,7 +155,7 @@ impl KappaTracker for FastKappa {
         // tracked κ exactly monotone.
         self.kappa = kappa;
         self.pending_cols += 2 * t;
-        if self.pending_cols > MAX_PENDING_RANK {
+        if self.pending_cols + 2 * t > self.pending_limit {
             self.rebase()?;
         }
         Ok(())
@@ -178,12 +186,13 @@ fn evaluate(lambda: &[f64], w: ArrayView2<'_, f64>, d: &[f64], sigma: f64) -> Re
             *o = x * f;
         }
     }
-    let mut s = btf_linalg::matmul(w.t(), z.view());
+    // Small products: ndarray's own GEMM (single-threaded, no pool overhead per call).
+    let mut s = w.t().dot(&z);
     for (a, &da) in d.iter().enumerate() {
         s[[a, a]] += da;
     }
-    let sp = btf_linalg::matmul(z.t(), z.view());
-    let (vals, vecs) = btf_linalg::symmetric_eigen(s.view())?;
+    let sp = z.t().dot(&z);
+    let (vals, vecs) = small_symmetric_eigen(s)?;
     let positive = vals.iter().filter(|&&v| v > 0.0).count();
     let plus = d.iter().filter(|&&x| x > 0.0).count();
     let s = vals
@@ -195,6 +204,58 @@ fn evaluate(lambda: &[f64], w: ArrayView2<'_, f64>, d: &[f64], sigma: f64) -> Re
         })
         .collect();
     Ok(Eval { count: (below + positive).saturating_sub(plus), s })
+}
+
+/// Eigenvalues and eigenvectors (columns) of a small symmetric matrix: cyclic Jacobi up
+/// to 32×32 (no allocation-heavy setup, accurate to a few ε·‖A‖), faer beyond.
+fn small_symmetric_eigen(mut a: Array2<f64>) -> Result<(Vec<f64>, Array2<f64>)> {
+    let n = a.nrows();
+    if n > 32 {
+        let (w, v) = btf_linalg::symmetric_eigen(a.view())?;
+        return Ok((w.to_vec(), v));
+    }
+    let mut v = Array2::<f64>::eye(n);
+    let norm: f64 = a.iter().map(|x| x * x).sum::<f64>().sqrt();
+    for _sweep in 0..30 {
+        let mut off = 0.0;
+        for p in 0..n {
+            for q in p + 1..n {
+                off += a[[p, q]] * a[[p, q]];
+            }
+        }
+        if off.sqrt() <= f64::EPSILON * norm {
+            break;
+        }
+        for p in 0..n {
+            for q in p + 1..n {
+                let apq = a[[p, q]];
+                if apq.abs() <= 1e-3 * f64::EPSILON * norm {
+                    continue;
+                }
+                let theta = (a[[q, q]] - a[[p, p]]) / (2.0 * apq);
+                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let t = if theta == 0.0 { 1.0 } else { t };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..n {
+                    let (akp, akq) = (a[[k, p]], a[[k, q]]);
+                    a[[k, p]] = c * akp - s * akq;
+                    a[[k, q]] = s * akp + c * akq;
+                }
+                for k in 0..n {
+                    let (apk, aqk) = (a[[p, k]], a[[q, k]]);
+                    a[[p, k]] = c * apk - s * aqk;
+                    a[[q, k]] = s * apk + c * aqk;
+                }
+                for k in 0..n {
+                    let (vkp, vkq) = (v[[k, p]], v[[k, q]]);
+                    v[[k, p]] = c * vkp - s * vkq;
+                    v[[k, q]] = s * vkp + c * vkq;
+                }
+            }
+        }
+    }
+    Ok(((0..n).map(|i| a[[i, i]]).collect(), v))
 }
 
 /// The smallest eigenvalue of `diag(λ) + W diag(d) Wᵀ` (`d = ±1`), exact to rounding
@@ -241,6 +302,8 @@ pub fn smallest_eigenvalue(lambda: &[f64], w: ArrayView2<'_, f64>, d: &[f64]) ->
     while hi - lo > tol && evals < 200 {
         evals += 1;
         let e = evaluate(lambda, w, d, sigma)?;
+        #[allow(clippy::print_stderr)]
+        if std::env::var("DBG").is_ok() { eprintln!("sigma {sigma:.17e} lo {lo:.17e} hi {hi:.17e} count {} tol {tol:.3e}", e.count); }
         if e.count == 0 {
             lo = sigma;
             if sigma >= hi {
@@ -286,4 +349,95 @@ pub fn smallest_eigenvalue(lambda: &[f64], w: ArrayView2<'_, f64>, d: &[f64]) ->
         }
     }
     Ok(0.5 * (lo + hi))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn dense(lambda: &[f64], w: &Array2<f64>, d: &[f64]) -> Array2<f64> {
+        let mut t = Array2::<f64>::from_diag(&ndarray::Array1::from(lambda.to_vec()));
+        for (a, &da) in d.iter().enumerate() {
+            let c = w.column(a);
+            for i in 0..lambda.len() {
+                for j in 0..lambda.len() {
+                    t[[i, j]] += da * c[i] * c[j];
+                }
+            }
+        }
+        t
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// The inertia search finds the dense matrix's extreme eigenvalues, also with
+        /// clustered λ (repeated values) and rows of W that are zero (deflated λᵢ).
+        #[test]
+        fn extremes_match_dense_eigenvalues(
+            k in 2usize..40,
+            r_half in 1usize..6,
+            seed in 0u64..10_000,
+            cluster in proptest::bool::ANY,
+        ) {
+            use rand::{Rng, SeedableRng};
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let mut lambda: Vec<f64> = (0..k).map(|_| rng.random_range(0.5..2.0)).collect();
+            if cluster {
+                for l in lambda.iter_mut().take(k / 2) { *l = 0.7; }
+            }
+            let r = 2 * r_half;
+            let mut w = Array2::<f64>::zeros((k, r).f());
+            w.mapv_inplace(|_| rng.random_range(-0.3..0.3));
+            if k > 3 { w.row_mut(1).fill(0.0); }
+            let d: Vec<f64> = (0..r).map(|i| if i < r_half { 1.0 } else { -1.0 }).collect();
+            let t = dense(&lambda, &w, &d);
+            let eig = btf_linalg::symmetric_eigenvalues(t.view()).unwrap();
+            let lmin = smallest_eigenvalue(&lambda, w.view(), &d).unwrap();
+            let neg: Vec<f64> = lambda.iter().map(|x| -x).collect();
+            let nd: Vec<f64> = d.iter().map(|x| -x).collect();
+            let lmax = -smallest_eigenvalue(&neg, w.view(), &nd).unwrap();
+            // Both are backward stable to ~k·ε·‖T‖ (‖T‖ ≤ 2 + r·0.09·k): allow 1e3·ε·‖T‖.
+            let scale = eig[k - 1].abs().max(eig[0].abs()).max(1.0);
+            let tol = 1e3 * f64::EPSILON * scale;
+            prop_assert!((lmin - eig[0]).abs() <= tol, "min {lmin} vs {}", eig[0]);
+            prop_assert!((lmax - eig[k - 1]).abs() <= tol, "max {lmax} vs {}", eig[k - 1]);
+        }
+
+        #[test]
+        fn jacobi_matches_faer(n in 1usize..20, seed in 0u64..10_000) {
+            use rand::{Rng, SeedableRng};
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let mut a = Array2::<f64>::zeros((n, n));
+            for i in 0..n { for j in 0..=i { let x = rng.random_range(-1.0..1.0); a[[i, j]] = x; a[[j, i]] = x; } }
+            let want = btf_linalg::symmetric_eigenvalues(a.view()).unwrap();
+            let (mut got, v) = small_symmetric_eigen(a.clone()).unwrap();
+            // A V = V diag(w): residual of every pair, and the sorted values.
+            for (j, &wj) in got.iter().enumerate() {
+                let res = a.dot(&v.column(j)) - &v.column(j).mapv(|x| x * wj);
+                prop_assert!(res.iter().map(|x| x.abs()).fold(0.0, f64::max) < 1e-12 * n as f64);
+            }
+            got.sort_by(f64::total_cmp);
+            for (g, w) in got.iter().zip(want.iter()) {
+                prop_assert!((g - w).abs() < 1e-12 * n as f64);
+            }
+        }
+    }
+}
+#[doc(hidden)]
+pub fn micro() -> (f64, f64, f64) {
+    use std::time::Instant;
+    let a = Array2::<f64>::from_shape_fn((16, 16), |(i, j)| 1.0 / (1.0 + i as f64 + j as f64));
+    let t = Instant::now();
+    for _ in 0..1000 { let _ = btf_linalg::symmetric_eigenvalues(a.view()).unwrap(); }
+    let faer = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    for _ in 0..1000 { let _ = small_symmetric_eigen(a.clone()).unwrap(); }
+    let jac = t.elapsed().as_secs_f64();
+    let w = Array2::<f64>::from_shape_fn((24, 8), |(i, j)| 1.0 / (1.0 + i as f64 + j as f64));
+    let lam: Vec<f64> = (0..24).map(|i| i as f64).collect();
+    let d = vec![1.0, 1.0, 1.0, 1.0, -1.0, -1.0, -1.0, -1.0];
+    let t = Instant::now();
+    for _ in 0..1000 { let _ = evaluate(&lam, w.view(), &d, 0.5).unwrap(); }
+    (faer, jac, t.elapsed().as_secs_f64())
 }
