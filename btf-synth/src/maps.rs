@@ -92,13 +92,16 @@ impl HeightField {
     }
 
     /// Bilinear height at grid coordinates (periodic).
-    #[inline]
+    #[inline(always)]
     pub fn sample_grid(&self, gx: f32, gy: f32) -> f32 {
-        let (fx, fy) = (gx.floor(), gy.floor());
-        let (tx, ty) = (gx - fx, gy - fy);
-        let (ix, iy) = (fx as i64, fy as i64);
-        let x0 = ix.rem_euclid(self.nx as i64) as usize;
-        let y0 = iy.rem_euclid(self.ny as i64) as usize;
+        let (ix, iy) = (crate::noise::floor_i(gx), crate::noise::floor_i(gy));
+        let (tx, ty) = (gx - ix as f32, gy - iy as f32);
+        let (x0, y0) = if self.nx.is_power_of_two() && self.ny.is_power_of_two() {
+            // Two's complement: the mask wraps negative indices too.
+            ((ix as usize) & (self.nx - 1), (iy as usize) & (self.ny - 1))
+        } else {
+            (ix.rem_euclid(self.nx as i64) as usize, iy.rem_euclid(self.ny as i64) as usize)
+        };
         let x1 = if x0 + 1 == self.nx { 0 } else { x0 + 1 };
         let y1 = if y0 + 1 == self.ny { 0 } else { y0 + 1 };
         let (r0, r1) = (y0 * self.nx, y1 * self.nx);

@@ -42,6 +42,14 @@ pub fn unit_k(h: u64, k: u64) -> f32 {
     unit(mix64(h ^ k.wrapping_mul(0xD6E8_FEB8_6659_FD93)))
 }
 
+/// `⌊x⌋` as an integer without a libm call (the baseline x86-64 target has no SSE4.1
+/// `roundss`, so `f32::floor` is a function call in hot loops). Exact for |x| < 2³¹.
+#[inline(always)]
+pub fn floor_i(x: f32) -> i64 {
+    let t = x as i64;
+    t - ((t as f32) > x) as i64
+}
+
 /// Hermite smoothstep of `x` between `a` and `b` (0 below `a`, 1 above `b`).
 #[inline]
 pub fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
@@ -77,9 +85,8 @@ fn fade(t: f32) -> f32 {
 /// `(x, y)` are in lattice units; the lattice wraps with period `(px, py)` cells, so the
 /// noise is periodic with that period.
 pub fn gradient(seed: u64, x: f32, y: f32, px: i64, py: i64) -> f32 {
-    let (fx, fy) = (x.floor(), y.floor());
-    let (tx, ty) = (x - fx, y - fy);
-    let (ix, iy) = (fx as i64, fy as i64);
+    let (ix, iy) = (floor_i(x), floor_i(y));
+    let (tx, ty) = (x - ix as f32, y - iy as f32);
     let g = |cx: i64, cy: i64, dx: f32, dy: f32| {
         let h = hash2(seed, cx.rem_euclid(px), cy.rem_euclid(py));
         let a = unit(h) * std::f32::consts::TAU;
@@ -167,8 +174,7 @@ pub fn worley(seed: u64, x: f32, y: f32, cells: i64, jitter: f32) -> Cell {
 /// Periodic Worley noise on a `cx × cy` lattice (cell units per axis; the caller scales
 /// coordinates to make cells anisotropic in texels).
 pub fn worley2(seed: u64, x: f32, y: f32, cx: i64, cy: i64, jitter: f32) -> Cell {
-    let (fx, fy) = (x.floor(), y.floor());
-    let (ix, iy) = (fx as i64, fy as i64);
+    let (ix, iy) = (floor_i(x), floor_i(y));
     let (cells_x, cells_y) = (cx, cy);
     let mut best = Cell { f1: f32::MAX, f2: f32::MAX, id: 0, delta: [0.0; 2] };
     for dy in -1..=1 {

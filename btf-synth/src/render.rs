@@ -25,7 +25,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::maps::{HeightField, MaterialMaps};
-use crate::noise::{hash2, smoothstep};
+use crate::noise::{floor_i, hash2, smoothstep};
 use crate::{Error, Result};
 
 /// Sensor noise: each value `v` becomes `v + √(shot·v + read²)·N(0, 1)` (shot noise with a
@@ -99,14 +99,58 @@ fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
+/// Maximum height per block of `B × B` grid cells (including the samples on the blocks'
+/// far edges, which bilinear interpolation inside the block reads), for skipping empty space.
+pub(crate) struct BlockMax {
+    b: usize,
+    bx: usize,
+    by: usize,
+    max: Vec<f32>,
+}
+
+impl BlockMax {
+    const B: usize = 8;
+
+    pub(crate) fn new(hf: &HeightField) -> Self {
+        let b = Self::B;
+        let (bx, by) = (hf.grid_width().div_ceil(b), hf.grid_height().div_ceil(b));
+        let mut max = vec![f32::NEG_INFINITY; bx * by];
+        for j in 0..by {
+            for i in 0..bx {
+                let mut m = f32::NEG_INFINITY;
+                for y in j * b..=(j + 1) * b {
+                    for x in i * b..=(i + 1) * b {
+                        m = m.max(hf.at(x as i64, y as i64));
+                    }
+                }
+                max[j * bx + i] = m;
+            }
+        }
+        BlockMax { b, bx, by, max }
+    }
+}
+
 /// Traces the camera ray through grid position `(x0, y0)` on the reference plane toward the
 /// camera direction `o` (unit, `o_z > 0`) and returns the grid position of the first surface
-/// point it meets coming from the camera.
+/// point it meets coming from the camera. `zmin`, `zmax` bound the heights.
 ///
-/// The ray is marched downward from the highest point of the relief in steps of half a grid
+/// The ray is marched downward from the highest point of the relief in steps of one grid
 /// cell horizontally; the crossing is refined with the Illinois variant of regula falsi.
 pub fn trace_view_ray(
     hf: &HeightField,
+    x0: f32,
+    y0: f32,
+    o: [f32; 3],
+    zmin: f32,
+    zmax: f32,
+) -> (f32, f32) {
+    trace(hf, None, x0, y0, o, zmin, zmax)
+}
+
+/// [`trace_view_ray`], skipping blocks whose highest point lies below the ray.
+pub(crate) fn trace(
+    hf: &HeightField,
+    blocks: Option<&BlockMax>,
     x0: f32,
     y0: f32,
     o: [f32; 3],
@@ -120,10 +164,33 @@ pub fn trace_view_ray(
         return (x0, y0);
     }
     let f = |z: f32| z - hf.sample_grid(x0 + z * sx, y0 + z * sy);
-    let step = (0.5 / horiz).min(zmax - zmin).max(1e-4);
+    let step = (1.0 / horiz).min(zmax - zmin).max(1e-4);
     let (mut za, mut fa) = (zmax, f(zmax));
     loop {
-        let zb = (za - step).max(zmin);
+        let mut zb = (za - step).max(zmin);
+        if let Some(bm) = blocks {
+            // Above the block's highest point: jump to where the ray leaves the block or
+            // comes down to that height, whichever is first.
+            let (x, y) = (x0 + za * sx, y0 + za * sy);
+            let (fx, fy) = (floor_i(x), floor_i(y));
+            let b = bm.b as i64;
+            let (ix, iy) = (fx.div_euclid(b), fy.div_euclid(b));
+            let m = bm.max[(iy.rem_euclid(bm.by as i64) as usize) * bm.bx
+                + ix.rem_euclid(bm.bx as i64) as usize];
+            if za > m {
+                let exit = |p: f32, s: f32, i: i64| {
+                    if s > 1e-9 {
+                        (p - (i * b) as f32) / s
+                    } else if s < -1e-9 {
+                        (((i + 1) * b) as f32 - p) / -s
+                    } else {
+                        f32::INFINITY
+                    }
+                };
+                let dz = exit(x, sx, ix).min(exit(y, sy, iy)) + 0.05 / horiz;
+                zb = (za - dz.min(za - m).max(step.min(0.5 / horiz))).max(zmin);
+            }
+        }
         let fb = f(zb);
         if fb <= 0.0 || zb <= zmin {
             // Root between za (fa > 0) and zb (fb ≤ 0).
@@ -274,7 +341,10 @@ pub fn render(
         "rendering {width}×{height} texels at {nl}×{nv} directions, {ns} sub-samples, tile {nx}×{ny}"
     );
 
+    let clock = std::time::Instant::now();
+    let lap = |what: &str| log::debug!("{what}: {:.3} s", clock.elapsed().as_secs_f64());
     // 1. Camera rays: hit grid index per (texel, view, sub-sample).
+    let blocks = BlockMax::new(hf);
     let mut hits = vec![0u32; texels * nv * ns];
     hits.par_chunks_mut(nv * ns).enumerate().for_each(|(texel, out)| {
         let (x, y) = (texel % width, texel / width);
@@ -282,7 +352,7 @@ pub fn render(
             for j in 0..ns {
                 let gx = (x * res + j % res) as f32;
                 let gy = (y * res + j / res) as f32;
-                let (hx, hy) = trace_view_ray(hf, gx, gy, *o, hmin, hmax);
+                let (hx, hy) = trace(hf, Some(&blocks), gx, gy, *o, hmin, hmax);
                 let ix = (hx.round() as i64).rem_euclid(nx as i64) as usize;
                 let iy = (hy.round() as i64).rem_euclid(ny as i64) as usize;
                 out[v * ns + j] = (iy * nx + ix) as u32;
@@ -290,6 +360,7 @@ pub fn render(
         }
     });
 
+    lap("camera rays");
     // 2. Compact the set of hit grid points (in grid order, so ids do not depend on threads).
     let mut compact = vec![u32::MAX; nx * ny];
     for &h in &hits {
@@ -367,6 +438,7 @@ pub fn render(
             }
         })
         .collect();
+    lap("horizons");
     let lobes = Lobes {
         coat: hit_data.iter().any(|h| h.coat_w > 0.0),
         sheen: hit_data.iter().any(|h| h.sheen.iter().any(|&v| v > 0.0)),
@@ -380,6 +452,7 @@ pub fn render(
         None
     };
 
+    lap("bounce grid");
     // 5. Per (hit, light) table: [diffuse R, G, B, G1(l)·V, (coat G1·V), (E_direct)] × lights.
     let stride = lobes.stride();
     let light_az: Vec<(f32, f32)> = light_dirs
@@ -398,9 +471,9 @@ pub fn render(
         for (l, ld) in light_dirs.iter().enumerate() {
             let vis = if options.shadows {
                 let (az, elev) = light_az[l];
-                let k0 = (az.floor() as usize) % k_az;
+                let k0 = (floor_i(az) as usize) % k_az;
                 let k1 = (k0 + 1) % k_az;
-                let w = az - az.floor();
+                let w = az - floor_i(az) as f32;
                 let e = hor[k0] * (1.0 - w) + hor[k1] * w;
                 smoothstep(e - pen, e + pen, elev)
             } else {
@@ -438,6 +511,7 @@ pub fn render(
         }
     });
 
+    lap("light table");
     // 6. Per (view, light): half vector and Schlick weight, SoA.
     let mut halves = vec![0f32; nv * 4 * nl];
     halves.par_chunks_mut(4 * nl).enumerate().for_each(|(v, out)| {
@@ -500,6 +574,7 @@ pub fn render(
             );
     }
     progress.finish();
+    lap("shading");
     if cancelled.load(Ordering::Relaxed) {
         return Err(Error::Cancelled);
     }
@@ -575,6 +650,22 @@ impl Kernel<'_> {
                 let cdn = hd.coat_norm * g1oc;
                 let cai = 1.0 / hd.coat_a2;
                 let [shr, shg, shb] = [hd.sheen[0] * sv, hd.sheen[1] * sv, hd.sheen[2] * sv];
+                // Equal lengths let the compiler drop bounds checks and vectorise.
+                assert!(
+                    hx.len() == nl
+                        && hy.len() == nl
+                        && hz.len() == nl
+                        && fw.len() == nl
+                        && dr.len() == nl
+                        && dg.len() == nl
+                        && db.len() == nl
+                        && gs.len() == nl
+                        && gc.len() == nl
+                        && ed.len() == nl
+                        && ar.len() == nl
+                        && ag.len() == nl
+                        && ab.len() == nl
+                );
                 for l in 0..nl {
                     let (x, y, z) = (hx[l], hy[l], hz[l]);
                     let ht = x * t0 + y * t1 + z * t2;
@@ -726,7 +817,7 @@ impl Bounce {
     fn sample(&self, l: usize, gx: f32, gy: f32) -> [f32; 3] {
         let cells = self.cx * self.cy;
         let (u, v) = (gx / self.sx, gy / self.sy);
-        let (fu, fv) = (u.floor(), v.floor());
+        let (fu, fv) = (floor_i(u) as f32, floor_i(v) as f32);
         let (tu, tv) = (u - fu, v - fv);
         let x0 = (fu as i64).rem_euclid(self.cx as i64) as usize;
         let y0 = (fv as i64).rem_euclid(self.cy as i64) as usize;

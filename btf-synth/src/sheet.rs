@@ -30,7 +30,7 @@ pub fn sheet_samplings() -> (Sampling, Sampling) {
 /// Each cell is the texture at the sampling's directions nearest to the sheet's; its label
 /// gives the inclinations actually used. Tone mapping: one exposure for the whole sheet,
 /// Reinhard `L/(1+L)` of `L = k·v` then sRGB, with `k` putting the log-average over all
-/// cells at 0.3.
+/// cells at 0.3 but at most 6.
 pub fn contact_sheet(btf: &Btf, title: &str) -> Result<RgbImage> {
     if btf.channel_count() != 3 || btf.is_model11() {
         return Err(Error::Spec(format!(
@@ -62,7 +62,8 @@ pub fn contact_sheet(btf: &Btf, title: &str) -> Result<RgbImage> {
         }
     }
     let key = (log_sum / count as f64).exp() as f32;
-    let k = 0.3 / key.max(1e-6);
+    // Capped, so that dark materials stay dark instead of being brightened to mid-grey.
+    let k = (0.3 / key.max(1e-6)).min(6.0);
     let (scale, gap, left, top) = (2usize, 6usize, 104usize, 40usize);
     let width = left + lights.len() * (cw + gap);
     let height = top + 20 + views.len() * (ch + gap);

@@ -247,23 +247,36 @@ fn same_seed_same_bits_on_one_and_two_threads() {
     assert!(rms > 1e-3 && rms < 0.05, "noise rms {rms}");
 }
 
-const FEATURES: usize = 7;
+const FEATURES: usize = 9;
 const MEMBERS: [usize; 5] = [1, 3, 4, 6, 8];
 
-/// Per-material features: ln(height std), mean slope, albedo grey level, albedo contrast,
-/// ln(mean F0), ln(roughness), anisotropy.
+/// Per-material features: ln(height std), ln(height range), mean slope, albedo grey level, albedo contrast,
+/// ln(mean F0), ln(roughness), anisotropy, and the correlation of height with albedo (a
+/// print embossed in register, dark gaps between stones, …).
 fn features(class: Class, index: usize) -> [f64; FEATURES] {
     let maps = material_maps(&MaterialSpec::new(class, index, 32), 1).unwrap();
     let h = maps.height.stats();
     let a = maps.albedo_stats();
+    let heights = maps.height.data();
+    let greys: Vec<f64> = maps
+        .surface
+        .iter()
+        .map(|s| s.albedo.iter().map(|&v| v as f64).sum::<f64>() / 3.0)
+        .collect();
+    let cov =
+        heights.iter().zip(&greys).map(|(&z, &g)| (z as f64 - h.mean) * (g - a.grey)).sum::<f64>()
+            / greys.len() as f64;
+    let corr = (cov / (h.std * a.std).max(1e-12)).abs();
     [
         h.std.ln(),
+        ((h.max - h.min) as f64).ln(),
         h.mean_slope,
         a.grey,
         a.std / a.grey,
         a.specular.ln(),
         a.roughness.ln(),
         a.anisotropy,
+        corr,
     ]
 }
 

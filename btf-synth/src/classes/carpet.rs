@@ -1,4 +1,4 @@
-//! Carpet: cut pile (1, 5, 9), shag (2, 6, 10), loop pile (4, 8, 12) and grass-photo pile
+//! Carpet: cut pile (1, 5, 9, 12), shag (2, 6, 10), loop pile (4, 8) and grass-photo pile
 //! (3, 7, 11). Tall tufts with deep gaps, saturated rough diffuse, fibre sheen.
 
 use super::{Member, srgb, to_linear, vary};
@@ -40,10 +40,11 @@ pub(crate) fn build(m: &mut Member) -> Result<MaterialMaps> {
     let second = srgb(c2[0], c2[1], c2[2]);
     let heather = if m.chance(0.4) { m.range(0.05, 0.25) } else { 0.0 };
     let sheen = m.range(0.1, 0.25);
-    match m.index % 4 {
-        3 => photo_member(m, base, sheen),
-        0 => loop_pile(m, base, second, heather, sheen),
-        k => tufts(m, base, second, heather, sheen, k == 2),
+    match m.index {
+        3 | 7 | 11 => photo_member(m, base, sheen),
+        4 | 8 => loop_pile(m, base, second, heather, sheen),
+        2 | 6 | 10 => tufts(m, base, second, heather, sheen, true),
+        _ => tufts(m, base, second, heather, sheen, false),
     }
 }
 
@@ -128,8 +129,8 @@ fn loop_pile(
         if across < 1.0 {
             let prof = (1.0 - across * across).sqrt();
             let arch = 0.55 + 0.45 * (std::f32::consts::TAU * a).cos();
-            let h = height * (0.9 + 0.2 * unit_k(id, 1));
-            let z = h * arch * prof * (1.0 + 0.06 * fib);
+            let h = height * (0.8 + 0.4 * unit_k(id, 1));
+            let z = h * arch * prof * (1.0 + 0.12 * fib);
             let f = unit_k(id, 2);
             let albedo = if f < flecks * 0.5 {
                 vary(second, 0.8, base, 0.2)

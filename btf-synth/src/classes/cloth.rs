@@ -1,5 +1,5 @@
-//! Cloth: woven warp (along y) and weft (along x) threads; plain (1, 5, 9), twill (2, 6, 10),
-//! satin (3, 7, 11) and basket (4, 8, 12) weaves. Thread-scale relief, twisted plies, and
+//! Cloth: woven warp (along y) and weft (along x) threads; plain (1, 5, 9), twill (2, 6, 10,
+//! 12), satin (3, 7, 11) and basket (4, 8) weaves. Thread-scale relief, twisted plies, and
 //! anisotropic highlights along the thread tangents.
 
 use std::f32::consts::{FRAC_PI_2, PI, TAU};
@@ -58,19 +58,19 @@ const PALETTE: [[u8; 3]; 14] = [
 ];
 
 pub(crate) fn build(m: &mut Member) -> Result<MaterialMaps> {
-    let weave = match m.index % 4 {
-        1 => Weave::Plain,
-        2 => {
+    let weave = match m.index {
+        1 | 5 | 9 => Weave::Plain,
+        2 | 6 | 10 | 12 => {
             if m.chance(0.5) {
                 Weave::Twill(3, 2)
             } else {
                 Weave::Twill(4, 2)
             }
         }
-        3 => Weave::Satin,
+        3 | 7 | 11 => Weave::Satin,
         _ => Weave::Basket,
     };
-    let cells = m.rcells(2.6, 4.6, weave.repeat(), weave.repeat());
+    let cells = m.rcells(3.0, 5.5, weave.repeat(), weave.repeat());
     let pitch = m.period / cells as f32;
     let wf = m.range(0.72, 0.93);
     let radius = pitch * wf * 0.5 * m.range(0.5, 0.75);

@@ -1,5 +1,5 @@
 //! Stone: fractal relief with mineral speckles, rough diffuse with a faint gloss. Kinds by
-//! member: granite (1, 5, 10), sandstone (2, 11), slate (3, 12), a pebble conglomerate from
+//! member: granite (1, 5, 12), sandstone (2, 11), slate (3, 10), a pebble conglomerate from
 //! the gravel photo (4), basalt (6), marble (7), masonry from the brick photo (8),
 //! limestone (9).
 
@@ -36,9 +36,9 @@ pub(crate) fn build(m: &mut Member) -> Result<MaterialMaps> {
         Marble,
         Masonry,
         Limestone,
-        Granite,
-        Sandstone,
         Slate,
+        Sandstone,
+        Granite,
     ][m.index - 1];
     match kind {
         Conglomerate => return conglomerate(m),
@@ -49,11 +49,11 @@ pub(crate) fn build(m: &mut Member) -> Result<MaterialMaps> {
         Slate => m.range(1.5, 2.5),
         Marble => m.range(0.4, 0.9),
         Basalt => m.range(2.0, 3.5),
-        _ => m.range(1.8, 4.0),
+        _ => m.range(2.5, 4.5),
     };
     let feature = m.range(14.0, 32.0);
     let gain = m.range(0.45, 0.6);
-    let grain = m.range(0.8, 2.2);
+    let grain = if kind == Granite { m.range(1.2, 2.8) } else { m.range(0.8, 2.2) };
     let gloss = match kind {
         Marble => m.range(0.12, 0.2),
         _ => m.range(0.35, 0.6),
@@ -176,7 +176,7 @@ fn conglomerate(m: &mut Member) -> Result<MaterialMaps> {
     let y0 = m.rng_index(p.height - q - overlap);
     let tile = PhotoTile::new(p, x0, y0, q, overlap)?;
     let (lo, hi) = (tile.percentile(0.05), tile.percentile(0.95));
-    let relief = m.range(2.0, 3.0);
+    let relief = m.range(2.5, 3.5);
     let tint = srgb(190, 175, 150);
     let matrix = srgb(150, 140, 125);
     m.maps(move |x, y| {

@@ -26,9 +26,9 @@ pub(crate) fn build(m: &mut Member) -> Result<MaterialMaps> {
     let (early, late) = (srgb(e[0], e[1], e[2]), srgb(l[0], l[1], l[2]));
     let boards = m.rcells(16.0, 48.0, 1, 1);
     let bw = m.period / boards as f32;
-    let ring = m.range(1.8, 5.0);
+    let ring = m.range(3.0, 7.0);
     let ring_porous = m.chance(0.5);
-    let pore_depth = m.range(0.3, 0.8);
+    let pore_depth = m.range(0.12, 0.3);
     let pore_x = m.rcells(3.0, 6.0, 1, 4) as i64;
     let pore_y = m.rcells(0.9, 1.5, 1, 4) as i64;
     let seam_depth = if m.chance(0.75) { m.range(0.5, 1.2) } else { 0.0 };
@@ -47,16 +47,16 @@ pub(crate) fn build(m: &mut Member) -> Result<MaterialMaps> {
         let id = hash2(seed, (bi as i64).rem_euclid(boards as i64), 0);
         let u = |k| unit_k(id, k);
         // Log axis below the board: depth small → cathedral arches, large → straight lines.
-        let depth = 4.0 + 60.0 * u(1) * u(1);
+        let depth = 12.0 + 100.0 * u(1) * u(1);
         let y0 = bw * (u(2) - 0.5) * 2.0;
-        let kx = 1.0 + (u(3) * 2.0).floor();
-        let bulge = depth * 0.25 * (TAU * kx * x / period + TAU * u(4)).sin();
-        let warp = 2.5 * fbm(seed ^ id, x, y, period, 18.0, 3, 0.5);
+        let bulge = (0.3 + 0.9 * u(3)) * ring * (TAU * x / period + TAU * u(4)).sin();
+        let warp = 0.5 * ring * fbm(seed ^ id, x, y, period, 32.0, 3, 0.45);
         let r = ((ly - y0).powi(2) + (depth + bulge).powi(2)).sqrt() + warp;
         let phase = (r / ring).rem_euclid(1.0);
-        let latewood = smoothstep(0.55, 0.75, phase) * (1.0 - smoothstep(0.9, 1.0, phase));
+        let latewood = smoothstep(0.5, 0.8, phase) * (1.0 - smoothstep(0.88, 1.0, phase));
         let streak = tile_noise_aniso(seed ^ 7, x, y, period, 32.0, 0.6);
-        let tone = 1.0 + board_var * (2.0 * u(5) - 1.0) + 0.12 * streak;
+        let fibres = tile_noise_aniso(seed ^ 8, x, y, period, 12.0, 0.35);
+        let tone = 1.0 + board_var * (2.0 * u(5) - 1.0) + 0.12 * streak + 0.1 * fibres;
         let albedo = vary(lerp3(early, late, latewood), tone, late, 0.0);
         let pw = worley2(
             seed ^ 9,
@@ -80,7 +80,7 @@ pub(crate) fn build(m: &mut Member) -> Result<MaterialMaps> {
                 specular: [0.03; 3],
                 roughness: [0.15, 0.45],
                 tangent,
-                coat: [coat.0 * (1.0 - 0.7 * pore), coat.1],
+                coat: [coat.0 * (1.0 - smoothstep(0.0, 0.3, pore)), coat.1],
                 sheen: [0.0; 3],
             },
         )
