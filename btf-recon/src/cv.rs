@@ -25,7 +25,8 @@ use crate::{Error, Result};
 /// Parameters of the K-fold cross-validation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CrossValidation {
-    /// Number of folds K, `2 ≤ K ≤ ns`. Default 5.
+    /// Number of folds K ≥ 2; with fewer measured pairs than K, every pair is its own
+    /// fold (leave-one-out). Default 5.
     pub folds: usize,
     /// Seed of the pair shuffle that assigns pairs to folds. Default 0.
     pub seed: u64,
@@ -56,9 +57,9 @@ impl CrossValidation {
     /// # Errors
     /// [`Error::InvalidParameter`] naming the offending field.
     pub fn check(&self, pairs: usize) -> Result<()> {
-        if self.folds < 2 || self.folds > pairs {
+        if self.folds < 2 || pairs < 2 {
             return Err(Error::InvalidParameter(format!(
-                "cross-validation needs 2 ≤ folds ≤ measured pairs ({pairs}), got {} folds",
+                "cross-validation needs at least 2 folds and 2 measured pairs, got {} folds and {pairs} pairs",
                 self.folds
             )));
         }
@@ -172,11 +173,12 @@ pub(crate) fn residuals(
 
     let mut order: Vec<usize> = (0..ns).collect();
     order.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(params.seed));
+    let folds = params.folds.min(ns);
     let mut fold_of = vec![0usize; ns];
     for (pos, &i) in order.iter().enumerate() {
-        fold_of[i] = pos % params.folds;
+        fold_of[i] = pos % folds;
     }
-    for fold in 0..params.folds {
+    for fold in 0..folds {
         let (train, test): (Vec<usize>, Vec<usize>) = (0..ns).partition(|&i| fold_of[i] != fold);
         let tr_rows = stacked_rows(&train, ns, p2);
         let te_rows = stacked_rows(&test, ns, p2);
@@ -219,8 +221,7 @@ pub(crate) fn residuals(
         }
     }
     log::debug!(
-        "ridge CV ({} folds, {} columns): best relative λ {:.3e}, held-out error {:.4}",
-        params.folds,
+        "ridge CV ({folds} folds, {} columns): best relative λ {:.3e}, held-out error {:.4}",
         b.ncols(),
         params.lambdas[best],
         errors[best]
