@@ -1,7 +1,9 @@
 //! Eigenspaces of factored matrices (FMF/DFMF channels) against the SVD of the product.
 
 use btf_io::{Btf, Sampling};
-use btf_model::{PatchGrid, abtf_matrix, eigenspace_of_abtf_factors, eigenspace_of_factors, patch_positions};
+use btf_model::{
+    PatchGrid, abtf_matrix, eigenspace_of_abtf_factors, eigenspace_of_factors, patch_positions,
+};
 use ndarray::{Array2, ShapeBuilder};
 use proptest::prelude::*;
 
@@ -60,12 +62,16 @@ fn factored_abtf_svd_matches_the_dense_abtf_matrix() {
         let positions = patch_positions(w, h, p, grid);
         let (_, sv) = exact(dense.view());
         for k in [3, 8, 16] {
-            let space = eigenspace_of_abtf_factors(f.view(), g.view(), w, h, p, &positions, k).unwrap();
+            let space =
+                eigenspace_of_abtf_factors(f.view(), g.view(), w, h, p, &positions, k).unwrap();
             let k = k.min(p * p * kk).min(positions.len());
             assert_eq!(space.components(), k);
             let tol = f32_tol(dense.nrows());
             for i in 0..k {
-                assert!((f64::from(space.singular_values[i]) - sv[i]).abs() <= tol * sv[0], "{grid:?} k={k} σ{i}");
+                assert!(
+                    (f64::from(space.singular_values[i]) - sv[i]).abs() <= tol * sv[0],
+                    "{grid:?} k={k} σ{i}"
+                );
             }
             let err = projection_error(space.basis.view(), dense.view());
             assert!((err - optimal_error(&sv, k)).abs() <= tol, "{grid:?} k={k}: {err}");

@@ -2,7 +2,7 @@
 
 mod cluster;
 mod common;
+mod factors;
 mod fitters;
 mod merging;
 mod python;
-mod factors;
