@@ -68,10 +68,10 @@ pub fn contact_sheet(btf: &Btf, title: &str) -> Result<RgbImage> {
     let width = left + lights.len() * (cw + gap);
     let height = top + 20 + views.len() * (ch + gap);
     let mut img = RgbImage::from_pixel(width as u32, height as u32, Rgb([24, 24, 24]));
-    text(&mut img, 6, 6, scale, &title.to_ascii_uppercase(), [235, 235, 235]);
+    draw_text(&mut img, 6, 6, scale, &title.to_ascii_uppercase(), [235, 235, 235]);
     for (col, &l) in lights.iter().enumerate() {
         let th = btf.lights().direction(l).degrees()[0];
-        text(
+        draw_text(
             &mut img,
             left + col * (cw + gap),
             top,
@@ -83,7 +83,7 @@ pub fn contact_sheet(btf: &Btf, title: &str) -> Result<RgbImage> {
     for (row, &v) in views.iter().enumerate() {
         let y0 = top + 20 + row * (ch + gap);
         let th = btf.views().direction(v).degrees()[0];
-        text(&mut img, 6, y0 + ch / 2 - 7, scale, &format!("VIEW {:.0}", th), [140, 200, 255]);
+        draw_text(&mut img, 6, y0 + ch / 2 - 7, scale, &format!("VIEW {:.0}", th), [140, 200, 255]);
         for (col, &l) in lights.iter().enumerate() {
             let x0 = left + col * (cw + gap);
             for y in 0..h {
@@ -166,8 +166,9 @@ fn glyph(c: char) -> [&'static str; 7] {
     }
 }
 
-/// Draws `s` with its top-left corner at `(x, y)`, each font pixel `scale × scale`.
-fn text(img: &mut RgbImage, x: usize, y: usize, scale: usize, s: &str, colour: [u8; 3]) {
+/// Draws `s` (upper-case letters, digits and a little punctuation of a built-in 5×7 font)
+/// with its top-left corner at `(x, y)`, each font pixel `scale × scale`.
+pub fn draw_text(img: &mut RgbImage, x: usize, y: usize, scale: usize, s: &str, colour: [u8; 3]) {
     for (k, c) in s.chars().enumerate() {
         let g = glyph(c);
         for (row, bits) in g.iter().enumerate() {

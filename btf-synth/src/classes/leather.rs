@@ -21,7 +21,7 @@ const PALETTE: [[u8; 3]; 9] = [
 pub(crate) fn build(m: &mut Member) -> Result<MaterialMaps> {
     // Pebbled members (3, 6, 9, 12) have larger, domed cells; the others a fine grain
     // dominated by a network of wrinkles.
-    let pebbled = m.index % 3 == 0;
+    let pebbled = m.index.is_multiple_of(3);
     let cells = if pebbled { m.rcells(3.5, 6.0, 1, 4) } else { m.rcells(1.6, 3.0, 1, 4) };
     let cell = m.period / cells as f32;
     let groove_w = if pebbled { m.range(0.08, 0.14) } else { m.range(0.1, 0.2) };
