@@ -20,7 +20,8 @@ fn main() {
     let mut a = Array2::<f64>::zeros((n, k).f());
     a.mapv_inplace(|_| rng.random_range(-1.0..1.0));
     let u = btf_linalg::orthonormalize(a.view()).mapv(|x| x as f32);
-    let model = ChannelModel::new(kind, ModelChannel::LogY, s.clone(), s, u, Array1::ones(k)).unwrap();
+    let model =
+        ChannelModel::new(kind, ModelChannel::LogY, s.clone(), s, u, Array1::ones(k)).unwrap();
     let rows = Arc::new(PairRows::new(&model));
     for method in [Alg1Method::Naive, Alg1Method::Fast] {
         let mut run = Alg1Run::new(rows.clone(), 9, 7, method).unwrap();
@@ -30,6 +31,11 @@ fn main() {
             run.step().unwrap();
         }
         let e1 = btf_sampling::fast::EVALS.load(std::sync::atomic::Ordering::Relaxed);
-        println!("{method:?}: {:.3} ms/step, {} evals/step, {} accepted", t.elapsed().as_secs_f64() * 1e3 / 300.0, (e1 - e0) as f64 / 300.0, run.accepted());
+        println!(
+            "{method:?}: {:.3} ms/step, {} evals/step, {} accepted",
+            t.elapsed().as_secs_f64() * 1e3 / 300.0,
+            (e1 - e0) as f64 / 300.0,
+            run.accepted()
+        );
     }
 }

@@ -28,7 +28,7 @@
 
 use std::sync::Arc;
 
-use ndarray::{Array2, ArrayView2, ShapeBuilder, s};
+use ndarray::{Array1, Array2, ArrayView2, ShapeBuilder, s};
 
 use crate::alg1::KappaTracker;
 use crate::rows::kappa_from_extremes;
@@ -129,9 +129,9 @@ impl KappaTracker for FastKappa {
         self.d.truncate(p);
         self.d.extend((0..2 * t).map(|i| if i < t { 1.0 } else { -1.0 }));
         let w = self.w.slice(s![.., ..p + 2 * t]);
-        let lmin = smallest_eigenvalue(&self.lambda, w, &self.d)?;
+        let lmin = smallest_eigenvalue(&self.lambda, w, &self.d, true)?;
         let neg_d: Vec<f64> = self.d.iter().map(|&x| -x).collect();
-        let lmax = -smallest_eigenvalue(&self.neg_lambda, w, &neg_d)?;
+        let lmax = -smallest_eigenvalue(&self.neg_lambda, w, &neg_d, false)?;
         let kappa = kappa_from_extremes(lmin, lmax);
         self.proposal = Some((slot, added, kappa));
         Ok(kappa)
@@ -166,15 +166,33 @@ impl KappaTracker for FastKappa {
 struct Eval {
     /// `#{eig(T) < σ}`.
     count: usize,
-    /// Eigenvalues of `S(σ)` and their derivatives `yᵀS′y`.
-    s: Vec<(f64, f64)>,
+    /// Eigenvalues of `S(σ)`, ascending.
+    s_vals: Vec<f64>,
+    /// Their eigenvectors (columns), when asked for.
+    s_vecs: Option<Array2<f64>>,
+    /// `Z = (Λ − σ)⁻¹ W`, when eigenvectors were asked for.
+    z: Option<Array2<f64>>,
+    /// `(Λ − σ)⁻¹` diagonal, when eigenvectors were asked for.
+    inv: Vec<f64>,
 }
 
-fn evaluate(lambda: &[f64], w: ArrayView2<'_, f64>, d: &[f64], sigma: f64) -> Result<Eval> {
+fn evaluate(
+    lambda: &[f64],
+    w: ArrayView2<'_, f64>,
+    d: &[f64],
+    sigma: f64,
+    vectors: bool,
+) -> Result<Eval> {
     EVALS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    // σ exactly on a pole λᵢ: move it up one ulp (the count is of eigenvalues < σ, and
+    // a deflated λᵢ, wᵢ = 0, would give 0·∞).
+    let mut sigma = sigma;
+    while lambda.contains(&sigma) {
+        sigma = sigma.next_up();
+    }
     let mut below = 0usize;
     let mut z = Array2::<f64>::zeros(w.raw_dim().f());
-    let zi: Vec<f64> = lambda
+    let inv: Vec<f64> = lambda
         .iter()
         .map(|&l| {
             below += usize::from(l < sigma);
@@ -182,7 +200,7 @@ fn evaluate(lambda: &[f64], w: ArrayView2<'_, f64>, d: &[f64], sigma: f64) -> Re
         })
         .collect();
     for (mut zc, wc) in z.columns_mut().into_iter().zip(w.columns()) {
-        for ((o, &x), &f) in zc.iter_mut().zip(wc.iter()).zip(&zi) {
+        for ((o, &x), &f) in zc.iter_mut().zip(wc.iter()).zip(&inv) {
             *o = x * f;
         }
     }
@@ -191,76 +209,67 @@ fn evaluate(lambda: &[f64], w: ArrayView2<'_, f64>, d: &[f64], sigma: f64) -> Re
     for (a, &da) in d.iter().enumerate() {
         s[[a, a]] += da;
     }
-    let sp = z.t().dot(&z);
-    let (vals, vecs) = small_symmetric_eigen(s)?;
-    let positive = vals.iter().filter(|&&v| v > 0.0).count();
+    let (s_vals, s_vecs) = if vectors {
+        let (v, q) = btf_linalg::symmetric_eigen(s.view())?;
+        (v.to_vec(), Some(q))
+    } else {
+        (btf_linalg::symmetric_eigenvalues(s.view())?.to_vec(), None)
+    };
+    let positive = s_vals.iter().filter(|&&v| v > 0.0).count();
     let plus = d.iter().filter(|&&x| x > 0.0).count();
-    let s = vals
-        .iter()
-        .enumerate()
-        .map(|(j, &v)| {
-            let y = vecs.column(j);
-            (v, y.dot(&sp.dot(&y)))
-        })
-        .collect();
-    Ok(Eval { count: (below + positive).saturating_sub(plus), s })
+    Ok(Eval {
+        count: (below + positive).saturating_sub(plus),
+        s_vals,
+        s_vecs,
+        z: vectors.then_some(z),
+        inv: if vectors { inv } else { Vec::new() },
+    })
 }
 
-/// Eigenvalues and eigenvectors (columns) of a small symmetric matrix: cyclic Jacobi up
-/// to 32×32 (no allocation-heavy setup, accurate to a few ε·‖A‖), faer beyond.
-fn small_symmetric_eigen(mut a: Array2<f64>) -> Result<(Vec<f64>, Array2<f64>)> {
-    let n = a.nrows();
-    if n > 32 {
-        let (w, v) = btf_linalg::symmetric_eigen(a.view())?;
-        return Ok((w.to_vec(), v));
+/// `T x` for `T = diag(λ) + W diag(d) Wᵀ`.
+fn apply(lambda: &[f64], w: ArrayView2<'_, f64>, d: &[f64], x: &Array1<f64>) -> Array1<f64> {
+    let mut c = w.t().dot(x);
+    for (ci, &di) in c.iter_mut().zip(d) {
+        *ci *= di;
     }
-    let mut v = Array2::<f64>::eye(n);
-    let norm: f64 = a.iter().map(|x| x * x).sum::<f64>().sqrt();
-    for _sweep in 0..30 {
-        let mut off = 0.0;
-        for p in 0..n {
-            for q in p + 1..n {
-                off += a[[p, q]] * a[[p, q]];
-            }
-        }
-        if off.sqrt() <= f64::EPSILON * norm {
-            break;
-        }
-        for p in 0..n {
-            for q in p + 1..n {
-                let apq = a[[p, q]];
-                if apq.abs() <= 1e-3 * f64::EPSILON * norm {
-                    continue;
-                }
-                let theta = (a[[q, q]] - a[[p, p]]) / (2.0 * apq);
-                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let t = if theta == 0.0 { 1.0 } else { t };
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                for k in 0..n {
-                    let (akp, akq) = (a[[k, p]], a[[k, q]]);
-                    a[[k, p]] = c * akp - s * akq;
-                    a[[k, q]] = s * akp + c * akq;
-                }
-                for k in 0..n {
-                    let (apk, aqk) = (a[[p, k]], a[[q, k]]);
-                    a[[p, k]] = c * apk - s * aqk;
-                    a[[q, k]] = s * apk + c * aqk;
-                }
-                for k in 0..n {
-                    let (vkp, vkq) = (v[[k, p]], v[[k, q]]);
-                    v[[k, p]] = c * vkp - s * vkq;
-                    v[[k, q]] = s * vkp + c * vkq;
-                }
-            }
-        }
+    let mut y = w.dot(&c);
+    for ((yi, &li), &xi) in y.iter_mut().zip(lambda).zip(x) {
+        *yi += li * xi;
     }
-    Ok(((0..n).map(|i| a[[i, i]]).collect(), v))
+    y
 }
 
-/// The smallest eigenvalue of `diag(λ) + W diag(d) Wᵀ` (`d = ±1`), exact to rounding
-/// (absolute error a few `ε·max|λ|`).
-pub fn smallest_eigenvalue(lambda: &[f64], w: ArrayView2<'_, f64>, d: &[f64]) -> Result<f64> {
+/// `(T − σ)⁻¹ x` by Woodbury from an evaluation at σ:
+/// `(Λ−σ)⁻¹x − Z S(σ)⁻¹ Zᵀ x`, `Z = (Λ−σ)⁻¹W` (`D⁻¹ = D` for `d = ±1`).
+fn solve(e: &Eval, x: &Array1<f64>) -> Option<Array1<f64>> {
+    let (z, v) = (e.z.as_ref()?, e.s_vecs.as_ref()?);
+    let u: Array1<f64> = x.iter().zip(&e.inv).map(|(a, b)| a * b).collect();
+    let mut c = v.t().dot(&z.t().dot(x));
+    for (ci, &s) in c.iter_mut().zip(&e.s_vals) {
+        if s == 0.0 {
+            return None;
+        }
+        *ci /= s;
+    }
+    let g = v.dot(&c);
+    Some(u - z.dot(&g))
+}
+
+/// The smallest eigenvalue of `T = diag(λ) + W diag(d) Wᵀ` (`d = ±1`), certified by the
+/// inertia count, absolute error a few `ε·‖T‖`. `nonneg`: `T` is known to be positive
+/// semi-definite (a Gram matrix), so `0` is a lower bound.
+///
+/// Rayleigh quotient iteration from the Rayleigh–Ritz pair of the principal submatrix on
+/// the smallest `λᵢ` (solves by Woodbury, `O(k·R)` after each `O(k·R²)` evaluation)
+/// usually converges in two or three steps; the result is accepted only if the count is
+/// 0 just below it and ≥ 1 just above it. Otherwise (RQI found another eigenvalue, or
+/// stalled) a safeguarded Newton/bisection search on the count brackets it.
+pub fn smallest_eigenvalue(
+    lambda: &[f64],
+    w: ArrayView2<'_, f64>,
+    d: &[f64],
+    nonneg: bool,
+) -> Result<f64> {
     let k = lambda.len();
     let r = d.len();
     let mut order: Vec<usize> = (0..k).collect();
@@ -274,8 +283,11 @@ pub fn smallest_eigenvalue(lambda: &[f64], w: ArrayView2<'_, f64>, d: &[f64]) ->
     let scale = lambda[order[k - 1]].abs().max(lambda[order[0]].abs()) + plus_norm + minus_norm;
     let margin = 64.0 * f64::EPSILON * scale;
     let tol = 16.0 * f64::EPSILON * scale;
-    // Weyl: T ⪰ Λ − W₋W₋ᵀ, so λmin(T) ≥ λ₁ − ‖W₋‖²_F.
+    // Weyl: T ⪰ Λ − W₋W₋ᵀ, so λmin(T) ≥ λ₁ − ‖W₋‖²_F; and ≥ 0 for a Gram matrix.
     let mut lo = lambda[order[0]] - minus_norm - margin;
+    if nonneg {
+        lo = lo.max(-margin);
+    }
     // Cauchy: λmin(T) ≤ λmin of any principal submatrix; take the one on the m smallest λᵢ.
     let m = k.min(r + 8);
     let idx = &order[..m];
@@ -291,44 +303,110 @@ pub fn smallest_eigenvalue(lambda: &[f64], w: ArrayView2<'_, f64>, d: &[f64]) ->
     for (ii, &i) in idx.iter().enumerate() {
         sub[[ii, ii]] += lambda[i];
     }
-    let theta = btf_linalg::symmetric_eigenvalues(sub.view())?[0];
-    let mut hi = theta + margin;
+    let (theta, y) = btf_linalg::symmetric_eigen(sub.view())?;
+    let mut hi = theta[0] + margin;
     if plus < k {
         hi = hi.min(lambda[order[plus]] + margin);
     }
-    let mut sigma = hi;
+    if m == k {
+        // The "submatrix" is T itself.
+        return Ok(theta[0]);
+    }
+
+    // Rayleigh quotient iteration.
+    let mut x = Array1::<f64>::zeros(k);
+    for (ii, &i) in idx.iter().enumerate() {
+        x[i] = y[[ii, 0]];
+    }
+    let mut sigma = theta[0];
+    for _ in 0..8 {
+        let e = evaluate(lambda, w, d, sigma, true)?;
+        if e.count == 0 {
+            lo = lo.max(sigma);
+        } else {
+            hi = hi.min(sigma);
+        }
+        let Some(next) = solve(&e, &x) else { break };
+        let nrm = next.dot(&next).sqrt();
+        if !(nrm.is_finite() && nrm > 0.0) {
+            break;
+        }
+        x = next / nrm;
+        let rq = x.dot(&apply(lambda, w, d, &x));
+        let done = (rq - sigma).abs() <= tol;
+        sigma = rq;
+        if done {
+            break;
+        }
+    }
+    // Certificate: nothing below σ − δ, something below σ + δ.
+    let mut delta = tol;
+    for _ in 0..4 {
+        if sigma - delta < lo - margin || sigma + delta > hi + margin {
+            break;
+        }
+        if evaluate(lambda, w, d, sigma - delta, false)?.count == 0 {
+            lo = lo.max(sigma - delta);
+            if evaluate(lambda, w, d, sigma + delta, false)?.count >= 1 {
+                return Ok(sigma);
+            }
+            hi = lo.max(hi);
+        } else {
+            hi = hi.min(sigma - delta);
+        }
+        delta *= 16.0;
+    }
+    log::debug!("smallest_eigenvalue: Rayleigh quotient iteration not certified, bracketing");
+    bracket_search(lambda, w, d, lo, hi, tol, margin)
+}
+
+/// Safeguarded Newton/bisection on the inertia count in `[lo, hi]` (count 0 at `lo`,
+/// ≥ 1 at `hi`, widened if rounding disagrees).
+fn bracket_search(
+    lambda: &[f64],
+    w: ArrayView2<'_, f64>,
+    d: &[f64],
+    mut lo: f64,
+    mut hi: f64,
+    tol: f64,
+    margin: f64,
+) -> Result<f64> {
+    let mut sigma = 0.5 * (lo + hi);
     let mut widths = [f64::INFINITY; 3];
     let mut evals = 0;
-    while hi - lo > tol && evals < 200 {
+    while hi - lo > tol && evals < 300 {
         evals += 1;
-        let e = evaluate(lambda, w, d, sigma)?;
-        #[allow(clippy::print_stderr)]
-        if std::env::var("DBG").is_ok() { eprintln!("sigma {sigma:.17e} lo {lo:.17e} hi {hi:.17e} count {} tol {tol:.3e}", e.count); }
+        let e = evaluate(lambda, w, d, sigma, true)?;
         if e.count == 0 {
             lo = sigma;
             if sigma >= hi {
-                // Rounding put the upper bound at or below μ₁: widen and retry.
                 hi = sigma + (hi - lo).max(margin) + margin;
             }
         } else {
             hi = sigma;
+            if sigma <= lo {
+                lo = sigma - (hi - lo).max(margin) - margin;
+            }
         }
-        // Newton candidate: the nearest predicted zero crossing of an eigenvalue of S on
-        // the side where μ₁ lies (right of σ when no eigenvalue is below σ, left of σ when
-        // exactly one is).
+        // Newton candidate: the nearest predicted zero crossing of an eigenvalue of S
+        // (eigenvalues of S grow with σ: S′ = Zᵀ Z) on the side where μ₁ lies.
+        let (Some(v), Some(z)) = (e.s_vecs.as_ref(), e.z.as_ref()) else { break };
+        let sp = z.t().dot(z);
         let mut step: Option<f64> = None;
-        for &(v, dv) in &e.s {
+        for (j, &sv) in e.s_vals.iter().enumerate() {
+            let yj = v.column(j);
+            let dv = yj.dot(&sp.dot(&yj));
             if dv > 0.0 {
-                let s = -v / dv;
+                let st = -sv / dv;
                 let better = match (e.count, step) {
-                    (0, None) => s > 0.0,
-                    (1, None) => s < 0.0,
-                    (0, Some(c)) => s > 0.0 && s < c,
-                    (1, Some(c)) => s < 0.0 && s > c,
+                    (0, None) => st > 0.0,
+                    (1, None) => st < 0.0,
+                    (0, Some(c)) => st > 0.0 && st < c,
+                    (1, Some(c)) => st < 0.0 && st > c,
                     _ => false,
                 };
                 if better {
-                    step = Some(s);
+                    step = Some(st);
                 }
             }
         }
@@ -337,8 +415,6 @@ pub fn smallest_eigenvalue(lambda: &[f64], w: ArrayView2<'_, f64>, d: &[f64]) ->
         widths = [widths[1], widths[2], width];
         sigma = match step {
             Some(st) if !slow => {
-                // Aim a little past the predicted root, so that the next evaluation tends
-                // to land on the other side and close the bracket from both ends.
                 let push = 1e-3 * st.abs() + tol;
                 sigma + st + if st > 0.0 { push } else { -push }
             }
@@ -393,51 +469,22 @@ mod tests {
             let d: Vec<f64> = (0..r).map(|i| if i < r_half { 1.0 } else { -1.0 }).collect();
             let t = dense(&lambda, &w, &d);
             let eig = btf_linalg::symmetric_eigenvalues(t.view()).unwrap();
-            let lmin = smallest_eigenvalue(&lambda, w.view(), &d).unwrap();
+            let lmin = smallest_eigenvalue(&lambda, w.view(), &d, false).unwrap();
             let neg: Vec<f64> = lambda.iter().map(|x| -x).collect();
             let nd: Vec<f64> = d.iter().map(|x| -x).collect();
-            let lmax = -smallest_eigenvalue(&neg, w.view(), &nd).unwrap();
+            let lmax = -smallest_eigenvalue(&neg, w.view(), &nd, false).unwrap();
             // Both are backward stable to ~k·ε·‖T‖ (‖T‖ ≤ 2 + r·0.09·k): allow 1e3·ε·‖T‖.
             let scale = eig[k - 1].abs().max(eig[0].abs()).max(1.0);
             let tol = 1e3 * f64::EPSILON * scale;
             prop_assert!((lmin - eig[0]).abs() <= tol, "min {lmin} vs {}", eig[0]);
             prop_assert!((lmax - eig[k - 1]).abs() <= tol, "max {lmax} vs {}", eig[k - 1]);
+            // The fallback search alone, from the Weyl/Cauchy bracket.
+            let minus: f64 = (r_half..r).map(|a| w.column(a).dot(&w.column(a))).sum();
+            let plus: f64 = (0..r_half).map(|a| w.column(a).dot(&w.column(a))).sum();
+            let l1 = lambda.iter().cloned().fold(f64::INFINITY, f64::min);
+            let b = bracket_search(&lambda, w.view(), &d, l1 - minus - 1e-12, l1 + plus + 1e-12, 1e-15, 1e-14).unwrap();
+            prop_assert!((b - eig[0]).abs() <= tol, "bracket {b} vs {}", eig[0]);
         }
 
-        #[test]
-        fn jacobi_matches_faer(n in 1usize..20, seed in 0u64..10_000) {
-            use rand::{Rng, SeedableRng};
-            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-            let mut a = Array2::<f64>::zeros((n, n));
-            for i in 0..n { for j in 0..=i { let x = rng.random_range(-1.0..1.0); a[[i, j]] = x; a[[j, i]] = x; } }
-            let want = btf_linalg::symmetric_eigenvalues(a.view()).unwrap();
-            let (mut got, v) = small_symmetric_eigen(a.clone()).unwrap();
-            // A V = V diag(w): residual of every pair, and the sorted values.
-            for (j, &wj) in got.iter().enumerate() {
-                let res = a.dot(&v.column(j)) - &v.column(j).mapv(|x| x * wj);
-                prop_assert!(res.iter().map(|x| x.abs()).fold(0.0, f64::max) < 1e-12 * n as f64);
-            }
-            got.sort_by(f64::total_cmp);
-            for (g, w) in got.iter().zip(want.iter()) {
-                prop_assert!((g - w).abs() < 1e-12 * n as f64);
-            }
-        }
     }
-}
-#[doc(hidden)]
-pub fn micro() -> (f64, f64, f64) {
-    use std::time::Instant;
-    let a = Array2::<f64>::from_shape_fn((16, 16), |(i, j)| 1.0 / (1.0 + i as f64 + j as f64));
-    let t = Instant::now();
-    for _ in 0..1000 { let _ = btf_linalg::symmetric_eigenvalues(a.view()).unwrap(); }
-    let faer = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    for _ in 0..1000 { let _ = small_symmetric_eigen(a.clone()).unwrap(); }
-    let jac = t.elapsed().as_secs_f64();
-    let w = Array2::<f64>::from_shape_fn((24, 8), |(i, j)| 1.0 / (1.0 + i as f64 + j as f64));
-    let lam: Vec<f64> = (0..24).map(|i| i as f64).collect();
-    let d = vec![1.0, 1.0, 1.0, 1.0, -1.0, -1.0, -1.0, -1.0];
-    let t = Instant::now();
-    for _ in 0..1000 { let _ = evaluate(&lam, w.view(), &d, 0.5).unwrap(); }
-    (faer, jac, t.elapsed().as_secs_f64())
 }

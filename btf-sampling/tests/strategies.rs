@@ -8,7 +8,9 @@ use std::path::Path;
 use btf_io::{Direction, NoProgress, Sampling};
 use btf_model::{LinearModel, ModelKind};
 use btf_sampling::pmap::ParabolicMap;
-use btf_sampling::{Budget, Error, MeasurementStrategy, PairRows, SampleSetFile, StrategyParams, strategy_by_name};
+use btf_sampling::{
+    Budget, Error, MeasurementStrategy, PairRows, SampleSetFile, StrategyParams, strategy_by_name,
+};
 use common::{hemi, random_model};
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -39,7 +41,10 @@ fn pmap_grid_counts_match_the_disk() {
     // centre (2i+1−N)/N, inside iff (2i+1−N)² + (2j+1−N)² < N².
     for n in 1..=15usize {
         let c = |i: usize| 2 * i as i64 + 1 - n as i64;
-        let want = (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).filter(|&(i, j)| c(i).pow(2) + c(j).pow(2) < (n * n) as i64).count();
+        let want = (0..n)
+            .flat_map(|i| (0..n).map(move |j| (i, j)))
+            .filter(|&(i, j)| c(i).pow(2) + c(j).pow(2) < (n * n) as i64)
+            .count();
         assert_eq!(ParabolicMap::new(n).centres().len(), want, "N = {n}");
     }
     for p in ParabolicMap::new(9).centres() {
@@ -79,7 +84,8 @@ fn pmap_on_a_small_hemisphere_takes_every_direction_once() {
 #[test]
 fn product_has_exactly_l_by_v_pairs_and_beats_its_pmap_start() {
     let model = random_model(ModelKind::Abtf { patch: 2 }, hemi(), 30, 12);
-    let product = strategy_by_name("product", &StrategyParams { steps: Some(60), patience: None }).unwrap();
+    let product =
+        strategy_by_name("product", &StrategyParams { steps: Some(60), patience: None }).unwrap();
     for (l, v) in [(4, 5), (6, 3), (8, 8)] {
         let set = product.select(&model, &Budget::product(l, v), 3, &NoProgress).unwrap();
         let cost = set.cost();
@@ -98,7 +104,8 @@ fn product_has_exactly_l_by_v_pairs_and_beats_its_pmap_start() {
     let model = random_model(ModelKind::Abrdf, dome, 60, 13);
     let pmap = strategy_by_name("pmap7", &StrategyParams::default()).unwrap();
     let p = pmap.select(&model, &Budget::pairs(1369), 0, &NoProgress).unwrap();
-    let product = strategy_by_name("product", &StrategyParams { steps: Some(40), patience: None }).unwrap();
+    let product =
+        strategy_by_name("product", &StrategyParams { steps: Some(40), patience: None }).unwrap();
     let q = product.select(&model, &Budget::product(37, 37), 0, &NoProgress).unwrap();
     assert_eq!(q.cost().pairs, 1369);
     assert!(q.kappa <= p.kappa * (1.0 + 1e-12), "product {} vs pmap7 {}", q.kappa, p.kappa);
@@ -112,7 +119,13 @@ fn optimised_sets_beat_random_at_the_same_budget() {
     let kappa = |name: &str| {
         // Mean over seeds: a single random draw can be lucky.
         (0..4u64)
-            .map(|s| strategy_by_name(name, &params).unwrap().select(&model, &budget, s, &NoProgress).unwrap().kappa)
+            .map(|s| {
+                strategy_by_name(name, &params)
+                    .unwrap()
+                    .select(&model, &budget, s, &NoProgress)
+                    .unwrap()
+                    .kappa
+            })
             .sum::<f64>()
             / 4.0
     };
@@ -126,7 +139,8 @@ fn sample_file_round_trips_and_rejects_damage() {
     let model = random_model(ModelKind::Abrdf, hemi(), 10, 15);
     let s = strategy_by_name("random", &StrategyParams::default()).unwrap();
     let set = s.select(&model, &Budget::pairs(15), 8, &NoProgress).unwrap();
-    let file = SampleSetFile::new(&set, &model, "test.model", serde_json::json!({"budget": 15})).unwrap();
+    let file =
+        SampleSetFile::new(&set, &model, "test.model", serde_json::json!({"budget": 15})).unwrap();
     let text = file.to_json();
     let back = SampleSetFile::from_json(&text, Path::new("x.json")).unwrap();
     assert_eq!(back, file);
@@ -146,7 +160,12 @@ fn sample_file_round_trips_and_rejects_damage() {
     assert!(matches!(err, Error::File { .. }) && err.to_string().contains("twice"), "{err}");
     let mut bad = file.clone();
     bad.pairs[0][0] = 999;
-    assert!(SampleSetFile::from_json(&bad.to_json(), Path::new("bad.json")).unwrap_err().to_string().contains("outside"));
+    assert!(
+        SampleSetFile::from_json(&bad.to_json(), Path::new("bad.json"))
+            .unwrap_err()
+            .to_string()
+            .contains("outside")
+    );
     let mut bad = file.clone();
     bad.cost.cameras += 1;
     assert!(SampleSetFile::from_json(&bad.to_json(), Path::new("bad.json")).is_err());
