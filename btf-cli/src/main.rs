@@ -55,6 +55,10 @@ enum Command {
     Render(commands::render::Args),
     /// Run the paper's experiment on the built-in database and write a report.
     Demo(commands::demo::Args),
+    /// Fit a cluster model (ABRDF or ABTF) on the built-in database or on files.
+    Fit(commands::fit::Args),
+    /// Show what a model file holds: kind, sizes, samplings, training materials.
+    ModelInfo(commands::model_info::Args),
 }
 
 fn main() -> ExitCode {
@@ -82,6 +86,8 @@ fn main() -> ExitCode {
         Command::Abrdf(args) => commands::abrdf::run(args),
         Command::Render(args) => commands::render::run(args),
         Command::Demo(args) => commands::demo::run(args),
+        Command::Fit(args) => commands::fit::run(args),
+        Command::ModelInfo(args) => commands::model_info::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -5,7 +5,9 @@
 pub mod abrdf;
 pub mod convert;
 pub mod demo;
+pub mod fit;
 pub mod info;
+pub mod model_info;
 pub mod render;
 pub mod texture;
 

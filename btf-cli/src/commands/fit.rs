@@ -1,0 +1,250 @@
+//! `btf fit`: fit a cluster model (ABRDF or ABTF) on the built-in database or on files,
+//! in one process, as one job of a sharded run (`--material`), or as the final merge of a
+//! sharded run (`--merge`).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use btf_io::{FileSource, MaterialSource, ReadOptions, Sampling};
+use btf_model::{
+    ClusterFitParams, FitOutcome, Fitter, ModelKind, fit_cluster, fit_material, merge_checkpoints,
+};
+use btf_synth::{Class, ClassSource};
+
+use crate::progress::Bars;
+
+/// Fit a cluster model and write it as a safetensors model file.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:\n  \
+    btf fit --class gravel -o gravel-abtf.safetensors\n  \
+    btf fit --class wood --kind abrdf --components 128,64,64 --keep 1024 -o wood-abrdf.safetensors\n  \
+    btf fit --from measured/ --checkpoints ckpt/ -o leather.safetensors     (resumable)\n  \
+    btf fit --class gravel --checkpoints ckpt/ --material 3                 (one job of a sharded fit)\n  \
+    btf fit --merge ckpt/ -o gravel-abtf.safetensors                          (its final step)\n\n\
+    The model file's layout is described in README.md, \"Model files\"; `btf model-info`\n\
+    shows what a file holds.")]
+pub struct Args {
+    /// Material class of the built-in database: carpet, cloth, gravel, leather, metal,
+    /// stone, wall-tile, wallpaper, wood (the default source unless --from is given).
+    #[arg(long, conflicts_with_all = ["from", "merge"])]
+    pub class: Option<String>,
+    /// Fit these BTF files instead: a folder (every BTF file in it, sorted by name) or files.
+    #[arg(long, num_args = 1.., value_name = "DIR|FILES", conflicts_with = "merge")]
+    pub from: Vec<PathBuf>,
+    /// Model kind: abtf (p×p patches) or abrdf (single texels).
+    #[arg(long, default_value = "abtf", value_parser = ["abtf", "abrdf"])]
+    pub kind: String,
+    /// Patch edge p of an ABTF model.
+    #[arg(long, default_value_t = 3)]
+    pub patch: usize,
+    /// Components fitted per material for log Y, U/Y, V/Y.
+    #[arg(long, default_value = "200,100,100", value_parser = parse_components)]
+    pub components: Components,
+    /// Components kept after merging [default: 2048; with --merge: the value the
+    /// checkpoints were made with].
+    #[arg(long, value_name = "K")]
+    pub keep: Option<usize>,
+    /// Built-in database: texels per side of each material.
+    #[arg(long, default_value_t = 32)]
+    pub size: usize,
+    /// Built-in database: direction sampling of lights and views (dome151, ubo81, hemiRxO).
+    #[arg(long, default_value = "ubo81")]
+    pub sampling: String,
+    /// Built-in database: the training members, e.g. 1-11 or 1,3,5-7.
+    #[arg(long, default_value = "1-11", value_parser = parse_members)]
+    pub materials: Members,
+    /// Per-material fitting method: randomized, em-pca or exact.
+    #[arg(long, default_value = "randomized")]
+    pub fitter: String,
+    /// Fit centred data and store the means (the paper uses none).
+    #[arg(long)]
+    pub mean: bool,
+    /// Seed of random starts and sketches.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Worker threads for the matrix products (same as the global --threads).
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<usize>,
+    /// Folder for per-material checkpoints: an interrupted fit resumes from them.
+    #[arg(long, value_name = "DIR")]
+    pub checkpoints: Option<PathBuf>,
+    /// Fit only material I of the selection (0-based, e.g. $SLURM_ARRAY_TASK_ID) into
+    /// --checkpoints, and write no model.
+    #[arg(long, value_name = "I", requires = "checkpoints", conflicts_with = "merge")]
+    pub material: Option<usize>,
+    /// Merge the checkpoints in DIR into the model: the last step of a sharded fit
+    /// (the fit parameters are those the checkpoints were made with; --keep overrides).
+    #[arg(long, value_name = "DIR")]
+    pub merge: Option<PathBuf>,
+    /// The model file to write.
+    #[arg(short, long, value_name = "MODEL", required_unless_present = "material")]
+    pub output: Option<PathBuf>,
+}
+
+/// Components per channel.
+#[derive(Debug, Clone, Copy)]
+pub struct Components(pub [usize; 3]);
+
+/// Training member numbers.
+#[derive(Debug, Clone)]
+pub struct Members(pub Vec<usize>);
+
+fn parse_components(s: &str) -> Result<Components, String> {
+    let v: Vec<usize> = s
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse()
+                .map_err(|_| format!("{p:?} is not a count (expected K or K_Y,K_U,K_V)"))
+        })
+        .collect::<Result<_, _>>()?;
+    match v.as_slice() {
+        [k] => Ok(Components([*k; 3])),
+        [a, b, c] => Ok(Components([*a, *b, *c])),
+        _ => Err(format!("expected K or K_Y,K_U,K_V, got {s:?}")),
+    }
+}
+
+fn parse_members(s: &str) -> Result<Members, String> {
+    let mut out = Vec::new();
+    for part in s.split(',').map(str::trim) {
+        let (a, b) = part.split_once('-').unwrap_or((part, part));
+        let num = |x: &str| {
+            x.trim().parse::<usize>().map_err(|_| format!("{x:?} is not a member number"))
+        };
+        let (a, b) = (num(a)?, num(b)?);
+        if a == 0 || b < a {
+            return Err(format!("{part:?}: members are numbered from 1, ranges run upwards"));
+        }
+        out.extend(a..=b);
+    }
+    out.dedup();
+    Ok(Members(out))
+}
+
+/// BTF files of a folder (sorted), or the given files.
+fn input_files(from: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+    if let [dir] = from
+        && dir.is_dir()
+    {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+            .with_context(|| format!("reading {}", dir.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.is_file() && btf_io::detect(p).is_ok())
+            .collect();
+        files.sort();
+        if files.is_empty() {
+            bail!("{} holds no BTF files", dir.display());
+        }
+        return Ok(files);
+    }
+    Ok(from.to_vec())
+}
+
+fn source(args: &Args) -> anyhow::Result<Box<dyn MaterialSource>> {
+    if !args.from.is_empty() {
+        return Ok(Box::new(FileSource::new(input_files(&args.from)?, ReadOptions::default())));
+    }
+    let Some(class) = &args.class else {
+        bail!("say what to fit: --class NAME (built-in database) or --from DIR|FILES");
+    };
+    let class = Class::from_id(class)?;
+    let sampling = Sampling::by_name(&args.sampling).with_context(|| {
+        format!("unknown sampling {:?} (dome151, ubo81, hemiRxO)", args.sampling)
+    })?;
+    if let Some(&bad) = args.materials.0.iter().find(|&&m| m > 12) {
+        bail!("--materials: the built-in classes have members 1–12, got {bad}");
+    }
+    Ok(Box::new(ClassSource::new(
+        class,
+        args.materials.0.clone(),
+        args.size,
+        sampling.clone(),
+        sampling,
+    )))
+}
+
+fn params(args: &Args) -> anyhow::Result<ClusterFitParams> {
+    let kind = match args.kind.as_str() {
+        "abrdf" => ModelKind::Abrdf,
+        _ => ModelKind::Abtf { patch: args.patch },
+    };
+    let fitter = Fitter::by_name(&args.fitter).with_context(|| {
+        format!("unknown fitter {:?} (one of {})", args.fitter, Fitter::NAMES.join(", "))
+    })?;
+    let params = ClusterFitParams {
+        kind,
+        components: args.components.0,
+        keep: args.keep.unwrap_or(2048),
+        fitter,
+        seed: args.seed,
+        mean: args.mean,
+        checkpoint_dir: args.checkpoints.clone(),
+    };
+    params.check()?;
+    Ok(params)
+}
+
+/// Runs `btf fit`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(n) = args.jobs {
+        // Ignored (with a note) if the pool already exists, e.g. from --threads.
+        if rayon::ThreadPoolBuilder::new().num_threads(n).build_global().is_err() {
+            log::warn!("--jobs {n}: the thread pool is already set up (--threads wins)");
+        }
+    }
+    if let Some(dir) = &args.merge {
+        let output = args.output.as_deref().expect("clap requires -o");
+        let model = merge_checkpoints(dir, args.keep)
+            .with_context(|| format!("merging checkpoints in {}", dir.display()))?;
+        return save(&model, output);
+    }
+    let source = source(&args)?;
+    let params = params(&args)?;
+    if let Some(index) = args.material {
+        if index >= source.len() {
+            bail!(
+                "--material {index}: the selection has {} materials (0–{})",
+                source.len(),
+                source.len().saturating_sub(1)
+            );
+        }
+        let fit = fit_material(source.as_ref(), index, &params)?;
+        log::info!(
+            "{}: checkpoints written to {}",
+            fit.name,
+            params
+                .checkpoint_dir
+                .as_deref()
+                .map(Path::display)
+                .map(|d| d.to_string())
+                .unwrap_or_default()
+        );
+        return Ok(());
+    }
+    let output = args.output.as_deref().expect("clap requires -o");
+    match fit_cluster(source.as_ref(), &params, &Bars::new())? {
+        FitOutcome::Done(model) => save(&model, output),
+        FitOutcome::Stopped { completed, total } => {
+            bail!(
+                "stopped after {completed} of {total} materials; run the same command again to resume"
+            )
+        }
+    }
+}
+
+fn save(model: &btf_model::ClusterModel, output: &Path) -> anyhow::Result<()> {
+    model.save(output).with_context(|| format!("writing {}", output.display()))?;
+    let info = model.info();
+    super::emit(&format!(
+        "{}: {} model of {} materials, {} components (log_y, u_over_y, v_over_y), {} rows\n",
+        output.display(),
+        match info.kind {
+            ModelKind::Abrdf => "ABRDF".to_string(),
+            ModelKind::Abtf { patch } => format!("ABTF {patch}×{patch}"),
+        },
+        info.materials.len(),
+        info.components.map(|k| k.to_string()).join(", "),
+        info.rows()
+    ))
+}

@@ -1,0 +1,106 @@
+//! `btf fit` and `btf model-info` end to end on the built-in database at a toy size:
+//! a sharded fit (one `--material` job per member, then `--merge`) writes the same model
+//! file as the one-process fit, byte for byte.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn btf(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_btf")).args(args).output().expect("the binary runs")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = btf(args);
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).unwrap()
+}
+
+const TOY: [&str; 12] = [
+    "--class",
+    "gravel",
+    "--size",
+    "9",
+    "--sampling",
+    "hemi2x6",
+    "--components",
+    "6,4,4",
+    "--keep",
+    "12",
+    "--materials",
+    "1-3",
+];
+
+fn args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec!["fit"];
+    v.extend_from_slice(&TOY);
+    v.extend_from_slice(extra);
+    v
+}
+
+fn tensors(path: &Path) -> Vec<u8> {
+    let bytes = std::fs::read(path).unwrap();
+    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    bytes[8 + n..].to_vec()
+}
+
+#[test]
+fn sharded_fit_writes_the_same_model_and_model_info_reads_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let (single, sharded, ck) = (d("single.safetensors"), d("sharded.safetensors"), d("ck"));
+
+    let summary = ok(&args(&["-o", &single]));
+    assert!(summary.contains("ABTF 3×3 model of 3 materials, 12, 12, 12 components"), "{summary}");
+    for i in ["2", "0", "1"] {
+        assert_eq!(ok(&args(&["--checkpoints", &ck, "--material", i])), "", "a job prints nothing");
+    }
+    assert_eq!(std::fs::read_dir(&ck).unwrap().count(), 9);
+    ok(&["fit", "--merge", &ck, "-o", &sharded]);
+    assert_eq!(tensors(Path::new(&single)), tensors(Path::new(&sharded)));
+
+    let json: serde_json::Value =
+        serde_json::from_str(&ok(&["model-info", &sharded, "--json"])).unwrap();
+    assert_eq!(json["kind"], "abtf");
+    assert_eq!(json["patch"], 3);
+    assert_eq!(
+        json["components"],
+        serde_json::json!({"log_y": 12, "u_over_y": 12, "v_over_y": 12})
+    );
+    assert_eq!(json["materials"], serde_json::json!(["gravel01", "gravel02", "gravel03"]));
+    assert_eq!(json["samples"], 27, "3 materials × 3×3 non-overlapping patches");
+    let (l, pairs) = (json["lights"].as_u64().unwrap(), json["pairs"].as_u64().unwrap());
+    assert_eq!(pairs, l * json["views"].as_u64().unwrap());
+    assert_eq!(json["rows"].as_u64().unwrap(), 9 * pairs);
+    assert_eq!(json["color_model"], 11);
+    assert_eq!(json["fit"]["fitter"]["method"], "randomized_svd");
+    assert_eq!(json["light_directions"].as_array().unwrap().len() as u64, l);
+    let text = ok(&["model-info", &single]);
+    assert!(
+        text.contains("ABTF (3×3 patches)") && text.contains("gravel01, gravel02, gravel03"),
+        "{text}"
+    );
+
+    // A smaller keep at merge time; an ABRDF fit; errors are one line with status 2.
+    ok(&["fit", "--merge", &ck, "--keep", "5", "-o", &sharded]);
+    let json: serde_json::Value =
+        serde_json::from_str(&ok(&["model-info", &sharded, "--json"])).unwrap();
+    assert_eq!(json["components"]["log_y"], 5);
+    ok(&args(&["--kind", "abrdf", "-o", &single]));
+    let json: serde_json::Value =
+        serde_json::from_str(&ok(&["model-info", &single, "--json"])).unwrap();
+    assert_eq!((json["kind"].as_str(), json["samples"].as_u64()), (Some("abrdf"), Some(3 * 81)));
+    for bad in [
+        vec!["fit", "--merge", dir.path().to_str().unwrap(), "-o", &single],
+        args(&["--material", "3", "--checkpoints", &ck]),
+        vec!["fit", "--class", "granite", "-o", &single],
+        vec!["model-info", &ck],
+    ] {
+        let out = btf(&bad);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad:?}");
+        assert!(
+            err.starts_with("error: ") && err.trim_end().lines().count() == 1,
+            "{bad:?}: {err}"
+        );
+    }
+}
