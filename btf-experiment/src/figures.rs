@@ -230,8 +230,42 @@ pub fn plot_errors(
             }
         }
     }
+    for (c, class) in classes.iter().enumerate() {
+        let x = left + c as f64 * group + group * 0.1;
+        let label = class.to_ascii_uppercase();
+        btf_synth::sheet::draw_text(
+            &mut png,
+            x as usize,
+            (h - bottom + 8.0) as usize,
+            1,
+            &label,
+            [0, 0, 0],
+        );
+    }
+    btf_synth::sheet::draw_text(
+        &mut png,
+        left as usize,
+        10,
+        2,
+        &title.to_ascii_uppercase(),
+        [0, 0, 0],
+    );
     for (s, (name, _)) in series.iter().enumerate() {
         let col = COLOURS[s % COLOURS.len()];
+        let lx = (left + s as f64 * 140.0) as u32;
+        for py in (h - 24.0) as u32..(h - 12.0) as u32 {
+            for px in lx..lx + 12 {
+                png.put_pixel(px, py, Rgb(col));
+            }
+        }
+        btf_synth::sheet::draw_text(
+            &mut png,
+            lx as usize + 16,
+            (h - 23.0) as usize,
+            1,
+            &name.to_ascii_uppercase(),
+            [0, 0, 0],
+        );
         let x = left + s as f64 * 140.0;
         let _ = writeln!(
             svg,
