@@ -26,8 +26,12 @@ pub enum OutFormat {
 #[command(after_help = "Examples:\n  \
     btf convert measured.bdi material.btf --components 64      # BDI → DFMF, 64 components\n  \
     btf convert material.btf patch.bdi --crop 100,100,32,32     # a 32×32 crop as BDI\n  \
-    btf convert big.btf small.btf --components 16               # keep 16 of the stored components\n\n\
-    The format follows OUT's extension (.bdi → bdi, .btf → dfmf) unless --format is given.\n\
+    btf convert big.btf small.btf --components 16               # keep 16 of the stored components\n  \
+    btf convert material.btf textures/ --format exr-dir         # one EXR per (light, view) + manifest.json\n  \
+    btf convert UBO_CORDUROY256.zip corduroy.btf                # a UBO2003/ATRIUM archive → DFMF\n\n\
+    The format follows OUT's extension (.bdi → bdi, .btf → dfmf; an existing folder → exr-dir)\n\
+    unless --format is given. IN may also be an exr-dir folder holding a full light × view\n\
+    product, or a UBO2003/ATRIUM zip (JPEG values decoded as v/255, no gamma assumed).\n\
     --components reads only the first K components of a factorised input and writes K\n\
     (a truncated SVD per channel; default: all, min(lights·views, texels)).")]
 pub struct Args {
@@ -47,6 +51,9 @@ pub struct Args {
 }
 
 fn format_from_extension(path: &Path) -> anyhow::Result<OutFormat> {
+    if path.is_dir() {
+        return Ok(OutFormat::ExrDir);
+    }
     match Format::from_extension(path) {
         Some(Format::Bdi) => Ok(OutFormat::Bdi),
         Some(Format::Dfmf) => Ok(OutFormat::Dfmf),
@@ -66,7 +73,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let components = args.components.map(|k| usize::try_from(k).unwrap_or(usize::MAX));
     let bars = Bars::new();
     let options = ReadOptions { crop: args.crop, components, ..ReadOptions::default() };
-    let btf = btf_io::read_with(&args.input, &options, &bars)?;
+    let btf = read_input(&args.input, &options, &bars)?;
     log::info!(
         "read {}: {}×{} texels, {} channels, {}×{} directions",
         args.input.display(),
@@ -80,8 +87,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         OutFormat::Bdi => Format::Bdi,
         OutFormat::Dfmf => Format::Dfmf,
         OutFormat::Fmf => Format::Fmf,
-        // The slot for the folder of EXR images (btf_io's manifest module).
-        OutFormat::ExrDir => bail!("exr-dir output is not implemented yet"),
+        OutFormat::ExrDir => return write_exr_dir(&args, &btf),
     };
     btf_io::write_with(&args.output, &btf, &WriteOptions { format, components }, &bars)
         .with_context(|| format!("converting {}", args.input.display()))?;
@@ -97,5 +103,58 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .filter(|_| matches!(format, Format::Dfmf | Format::Fmf))
             .map(|k| format!(", at most {k} components"))
             .unwrap_or_default()
+    ))
+}
+
+/// Reads IN: an exr-dir folder, a UBO2003/ATRIUM zip (by its signature), or a Bonn file.
+fn read_input(input: &Path, options: &ReadOptions, bars: &Bars) -> anyhow::Result<btf_io::Btf> {
+    if input.is_dir() {
+        let btf = btf_io::read_exr_dir_btf(input, &options.limits)?;
+        return Ok(match options.crop {
+            Some(c) => btf.crop(c.x, c.y, c.width, c.height)?,
+            None => btf,
+        });
+    }
+    let mut start = [0u8; 4];
+    let is_zip = std::fs::File::open(input)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut start))
+        .is_ok_and(|()| &start == b"PK\x03\x04");
+    if is_zip {
+        let ubo =
+            btf_io::Ubo2003Options { crop: options.crop, limits: options.limits, srgb: false };
+        return Ok(btf_io::read_ubo2003_with(input, &ubo, bars)?);
+    }
+    Ok(btf_io::read_with(input, options, bars)?)
+}
+
+/// Writes every (light, view) texture as an EXR into the folder OUT, plus manifest.json
+/// recording this command's parameters.
+fn write_exr_dir(args: &Args, btf: &btf_io::Btf) -> anyhow::Result<()> {
+    let mut parameters = serde_json::Map::new();
+    parameters.insert("input".into(), args.input.display().to_string().into());
+    if let Some(c) = args.crop {
+        parameters.insert("crop".into(), vec![c.x, c.y, c.width, c.height].into());
+    }
+    if let Some(k) = args.components {
+        parameters.insert("components".into(), k.into());
+    }
+    let options = btf_io::ExrDirOptions {
+        tool: "btf convert".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        parameters,
+        ..Default::default()
+    };
+    let manifest = btf_io::write_exr_dir_with(&args.output, btf, None, &options)
+        .with_context(|| format!("converting {}", args.input.display()))?;
+    emit(&format!(
+        "wrote {} (exr-dir: {} linear f32 EXR images of {}×{} texels, channels {}, {}×{} directions, {})\n",
+        args.output.display(),
+        manifest.entries.len(),
+        btf.width(),
+        btf.height(),
+        manifest.channels.join(","),
+        btf.lights().len(),
+        btf.views().len(),
+        btf_io::MANIFEST_FILE
     ))
 }

@@ -1,4 +1,4 @@
-//! `btf texture FILE --light I --view J -o OUT.png`: one (light, view) texture as an image.
+//! `btf texture FILE --light I --view J -o OUT.png|OUT.exr`: one (light, view) texture.
 
 use std::path::{Path, PathBuf};
 
@@ -15,8 +15,10 @@ use super::{emit, parse_angles};
     after_help = "Examples:\n  \
         btf texture material.btf --light 0 --view 0 -o top.png\n  \
         btf texture material.btf --light-dir 60,270 --view-dir 0,0 -o grazing.png\n  \
-        btf texture material.btf --light 5 --view 0 --exposure 4 -o bright.png\n\n\
+        btf texture material.btf --light 5 --view 0 --exposure 4 -o bright.png\n  \
+        btf texture material.btf --light 5 --view 0 -o texture.exr\n\n\
         PNG output is linear RGB scaled by the exposure and encoded as 8-bit sRGB;\n\
+        EXR output is the linear values themselves (f32, every channel, no exposure);\n\
         stored row 0 is the top row of the image."
 )]
 pub struct Args {
@@ -34,7 +36,7 @@ pub struct Args {
     /// View direction θ,φ in degrees; the nearest sampled view is used.
     #[arg(long, value_name = "θ,φ", value_parser = parse_angles, allow_hyphen_values = true)]
     pub view_dir: Option<[f64; 2]>,
-    /// Output image (.png).
+    /// Output image (.png or .exr).
     #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
     /// Multiply linear values by this before encoding (default: the 99th percentile of the
@@ -125,25 +127,47 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let light = pick(&info.lights, args.light, args.light_dir, "light")?;
     let view = pick(&info.views, args.view, args.view_dir, "view")?;
     let ext = args.output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    match ext.as_deref() {
-        Some("png") => {}
-        // The slot for OpenEXR output (btf_io's exr module).
-        Some("exr") => bail!("EXR output is not implemented yet; write a .png"),
-        _ => bail!("cannot tell the image format of {}; use .png", args.output.display()),
-    }
+    let exr = match ext.as_deref() {
+        Some("png") => false,
+        Some("exr") => true,
+        _ => bail!("cannot tell the image format of {}; use .png or .exr", args.output.display()),
+    };
     let options = ReadOptions {
         lights: Some(vec![light]),
         views: Some(vec![view]),
         ..ReadOptions::default()
     };
     let btf = btf_io::read(&args.file, &options)?;
+    let (l, v) = (info.lights.direction(light).degrees(), info.views.direction(view).degrees());
+    if exr {
+        let comment = format!(
+            "{}: light {light} (theta {:.4}, phi {:.4} deg), view {view} (theta {:.4}, phi {:.4} deg)",
+            args.file.display(),
+            l[0],
+            l[1],
+            v[0],
+            v[1]
+        );
+        let options = btf_io::ExrOptions { comment: Some(comment), ..Default::default() };
+        btf_io::write_texture_exr(&args.output, &btf, 0, 0, &options)?;
+        return emit(&format!(
+            "wrote {} ({}×{}, {} channels, linear f32, light {light} at ({:.1}°, {:.1}°), view {view} at ({:.1}°, {:.1}°))\n",
+            args.output.display(),
+            btf.width(),
+            btf.height(),
+            btf.channel_count(),
+            l[0],
+            l[1],
+            v[0],
+            v[1]
+        ));
+    }
     let planes: Vec<_> = match btf.channel_count() {
         1 => vec![btf.texture(0, 0, 0)],
         3 => (0..3).map(|c| btf.texture(c, 0, 0)).collect(),
         n => bail!("a PNG holds 1 or 3 channels, {} has {n}", args.file.display()),
     };
     let exposure = write_png(&args.output, &planes, args.exposure)?;
-    let (l, v) = (info.lights.direction(light).degrees(), info.views.direction(view).degrees());
     emit(&format!(
         "wrote {} ({}×{}, light {light} at ({:.1}°, {:.1}°), view {view} at ({:.1}°, {:.1}°), exposure {exposure:.4})\n",
         args.output.display(),

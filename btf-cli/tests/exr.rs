@@ -1,0 +1,122 @@
+//! `btf convert … --format exr-dir`, exr-dir and UBO2003 zips as `convert` input, and
+//! `btf texture … -o OUT.exr`, end to end through the binary.
+
+use std::io::Write;
+use std::path::Path;
+use std::process::{Command, Output};
+
+use btf_io::{Btf, Format, Limits, ReadOptions, Sampling, WriteOptions};
+
+fn btf(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_btf")).args(args).output().expect("the binary runs")
+}
+
+fn ok(args: &[&str]) -> String {
+    let out = btf(args);
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// 6×4 texels (non-square), 7 lights, 4 views, smooth positive values; written as BDI
+/// (f16 values, so the file's values are what every later step must reproduce).
+fn sample(dir: &Path) -> (Btf, std::path::PathBuf) {
+    let (l, v) = (Sampling::regular_hemisphere(1, 6), Sampling::regular_hemisphere(1, 3));
+    let mut b = Btf::zeros(6, 4, Btf::rgb_names(), l, v, &Limits::default()).unwrap();
+    for (i, x) in b.data_mut().iter_mut().enumerate() {
+        *x = 0.05 + 0.4 * ((i as f32) * 0.37).sin().abs();
+    }
+    let path = dir.join("sample.bdi");
+    btf_io::write(&path, &b, &WriteOptions::new(Format::Bdi)).unwrap();
+    let b = btf_io::read(&path, &ReadOptions::default()).unwrap();
+    (b, path)
+}
+
+#[test]
+fn convert_to_exr_dir_and_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let (b, bdi) = sample(dir.path());
+    let out = dir.path().join("textures");
+    let text = ok(&[
+        "convert",
+        bdi.to_str().unwrap(),
+        out.to_str().unwrap(),
+        "--format",
+        "exr-dir",
+        "--crop",
+        "1,1,4,3",
+    ]);
+    assert!(text.contains("28 linear f32 EXR images of 4×3 texels"), "{text}");
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["writer"]["tool"], "btf convert");
+    assert_eq!(manifest["writer"]["parameters"]["crop"], serde_json::json!([1, 1, 4, 3]));
+    // f32 EXRs hold the BDI's f16 values exactly.
+    let back = btf_io::read_exr_dir_btf(&out, &Limits::default()).unwrap();
+    assert_eq!(back.data(), b.crop(1, 1, 4, 3).unwrap().data());
+
+    // The folder is also an input: exr-dir → BDI, exact again (f16 values stay f16).
+    let again = dir.path().join("again.bdi");
+    ok(&["convert", out.to_str().unwrap(), again.to_str().unwrap()]);
+    let c = btf_io::read(&again, &ReadOptions::default()).unwrap();
+    assert_eq!(c.data(), back.data());
+    assert!(c.lights().same_directions(b.lights(), 1e-6));
+}
+
+#[test]
+fn texture_as_exr_is_the_linear_texture() {
+    let dir = tempfile::tempdir().unwrap();
+    let (b, bdi) = sample(dir.path());
+    let exr = dir.path().join("t.exr");
+    let text = ok(&[
+        "texture",
+        bdi.to_str().unwrap(),
+        "--light",
+        "3",
+        "--view",
+        "2",
+        "-o",
+        exr.to_str().unwrap(),
+    ]);
+    assert!(text.contains("linear f32"), "{text}");
+    let img = btf_io::read_exr_image(&exr, &Limits::default()).unwrap();
+    assert_eq!(img.channels, vec!["R", "G", "B"]);
+    for c in 0..3 {
+        assert_eq!(img.data.index_axis(ndarray::Axis(0), c), b.texture(c, 3, 2));
+    }
+    let bad =
+        btf(&["texture", bdi.to_str().unwrap(), "--light", "0", "--view", "0", "-o", "x.tif"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains(".png or .exr"));
+}
+
+#[test]
+fn convert_reads_a_ubo2003_archive() {
+    let dir = tempfile::tempdir().unwrap();
+    let zip_path = dir.path().join("UBO_TEST.zip");
+    let dirs = [(0u16, 0u16), (45, 90)];
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(&zip_path).unwrap());
+    let opts = zip::write::SimpleFileOptions::default();
+    for (vi, v) in dirs.iter().enumerate() {
+        for (li, l) in dirs.iter().enumerate() {
+            // Radiance HDR values that RGBE stores exactly (multiples of 1/64 in [2, 4)
+            // for the largest channel), so the DFMF written from them is the only loss.
+            let px: Vec<image::Rgb<f32>> = (0..12)
+                .map(|i| image::Rgb([(128 + i * 5 + li * 7 + vi * 11) as f32 / 64.0, 1.0, 0.5]))
+                .collect();
+            let mut bytes = Vec::new();
+            image::codecs::hdr::HdrEncoder::new(&mut bytes).encode(&px, 4, 3).unwrap();
+            let name = format!("X/tl{:03} pl{:03} tv{:03} pv{:03}.hdr", l.0, l.1, v.0, v.1);
+            zip.start_file(name, opts).unwrap();
+            zip.write_all(&bytes).unwrap();
+        }
+    }
+    zip.finish().unwrap();
+    let out = dir.path().join("from_zip.bdi");
+    let text = ok(&["convert", zip_path.to_str().unwrap(), out.to_str().unwrap()]);
+    assert!(text.contains("4×3 texels") && text.contains("2×2 directions"), "{text}");
+    let b = btf_io::read(&out, &ReadOptions::default()).unwrap();
+    // BDI stores f16: values in [2, 4) are multiples of 2⁻⁹ there, so 1/64 steps are exact.
+    assert_eq!(b.value(0, 1, 2, 1, 0), (128 + 9 * 5 + 7) as f32 / 64.0);
+    assert_eq!(b.value(2, 3, 0, 0, 1), 0.5);
+    assert!(b.views().direction(1).angle_to(&btf_io::Direction::from_degrees(45.0, 90.0)) < 1e-6);
+}
