@@ -3,14 +3,13 @@
 //! material cluster from the sparse measurement alone.
 //!
 //! For each of the nine classes: fit an ABTF cluster model (p = 3) on members 1–11, hold
-//! out member 12, measure it at the parabolic-map sampling (`pmapG`, the same pairs for
-//! every model: it depends on directions only), and report log-Y reconstruction errors of
-//! - the pseudo-inverse at the full pmap budget,
-//! - the pseudo-inverse and cross-validated ridge at half of those pairs (seeded subset),
-//! - ridge at half the minimum `⌈k/p²⌉` (where the pseudo-inverse cannot run at all).
+//! out member 12, and report log-Y reconstruction errors of the pseudo-inverse and of
+//! cross-validated ridge from random pair sets of 6× (the paper's ratio), 3×, 1.5×, 1×,
+//! ½× and ¼× the pseudo-inverse's minimum `⌈k/p²⌉` ("rank": the pseudo-inverse refuses).
 //!
-//! Then each held-out material is assigned to one of the nine cluster models by
-//! [`btf_recon::choose_model`] (cross-validated held-out residual on log Y).
+//! Then each held-out material, measured at the parabolic-map sampling (`pmapG`: the same
+//! pairs for every model, it depends on directions only), is assigned to one of the nine
+//! cluster models by [`btf_recon::choose_model`] (cross-validated residual on log Y).
 //!
 //! ```sh
 //! cargo run --release -p btf-recon --example beyond_the_paper -- [SIZE] [SAMPLING] [K] [GRID]
@@ -69,12 +68,9 @@ fn log_y_error(
     match reconstruct_model11(&refs(models), &meas, &params, &NoProgress) {
         Ok((rec, _)) => {
             let plane = test11.texels() * test11.pairs();
-            format!(
-                "{:6.2} %",
-                100.0 * relative_error(&test11.data()[..plane], &rec.data()[..plane])
-            )
+            format!("{:.2}%", 100.0 * relative_error(&test11.data()[..plane], &rec.data()[..plane]))
         }
-        Err(Error::RankDeficient { pairs_needed, .. }) => format!("needs {pairs_needed}"),
+        Err(Error::RankDeficient { .. }) => "rank".into(),
         Err(e) => format!("({e})"),
     }
 }
@@ -143,21 +139,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &NoProgress,
     )?;
     let full = pmap.pairs.clone();
-    let mut shuffled = full.clone();
+    // Random pairs of the whole sampling (seeded), nested: each budget's set contains the
+    // smaller ones. Budgets are multiples of the minimum ⌈k/p²⌉ of the pseudo-inverse; 6×
+    // is the paper's ratio (1369 pairs for 2048 eigen-ABTFs / 9).
+    let nl = sampling.len();
+    let mut shuffled: Vec<(usize, usize)> = (0..nl * nl).map(|r| (r % nl, r / nl)).collect();
     shuffled.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(1));
-    let half: Vec<(usize, usize)> = shuffled[..full.len() / 2].to_vec();
     let k_eff = models[0][0].components();
     let min_pairs = k_eff.div_ceil(p * p);
-    let below: Vec<(usize, usize)> = shuffled[..(min_pairs / 2).max(2)].to_vec();
+    let multiples = [6.0, 3.0, 1.5, 1.0, 0.5, 0.25];
+    let budgets: Vec<usize> = multiples
+        .iter()
+        .map(|m| ((m * min_pairs as f64).round() as usize).clamp(2, nl * nl))
+        .collect();
     println!(
-        "\nRidge (log-Y reconstruction error; k = {k_eff}, minimum ⌈k/p²⌉ = {min_pairs} pairs)\n{:<10} {:>12} {:>12} {:>12} {:>12} {:>12}",
-        "class",
-        format!("pinv {}", full.len()),
-        format!("pinv {}", half.len()),
-        format!("ridge {}", half.len()),
-        format!("ridge {}", below.len()),
-        "proj"
+        "\nlog-Y reconstruction error from random pairs, pseudo-inverse / cross-validated ridge\n\
+         (k = {k_eff}, minimum ⌈k/p²⌉ = {min_pairs} pairs; budgets {budgets:?} = {multiples:?} × minimum)"
     );
+    let mut header = format!("{:<10} {:>7}", "class", "proj");
+    for b in &budgets {
+        header.push_str(&format!(" {:>19}", format!("{b} pairs")));
+    }
+    println!("{header}");
     let cv = Solver::RidgeCv(CrossValidation::default());
     for (c, class) in Class::ALL.iter().enumerate() {
         let (test, test11) = &tests[c];
@@ -172,49 +175,61 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let plane = test11.texels() * test11.pairs();
             100.0 * relative_error(&test11.data()[..plane], &proj.data()[..plane])
         };
-        println!(
-            "{:<10} {:>12} {:>12} {:>12} {:>12} {:>10.2} %",
-            class.id(),
-            log_y_error(m, test, test11, &full, Solver::default()),
-            log_y_error(m, test, test11, &half, Solver::default()),
-            log_y_error(m, test, test11, &half, cv.clone()),
-            log_y_error(m, test, test11, &below, cv.clone()),
-            proj
-        );
+        let mut line = format!("{:<10} {:>6.2}%", class.id(), proj);
+        for &b in &budgets {
+            let pairs = &shuffled[..b];
+            line.push_str(&format!(
+                " {:>9}/{:<9}",
+                log_y_error(m, test, test11, pairs, Solver::default()),
+                log_y_error(m, test, test11, pairs, cv.clone())
+            ));
+        }
+        println!("{line}");
     }
 
-    println!(
-        "\nCluster choice from the sparse measurement ({} pmap pairs, log Y, 5-fold CV)",
-        full.len()
-    );
     let cands: Vec<&dyn LinearModel> = models.iter().map(|m| &m[0] as &dyn LinearModel).collect();
+    let sets: [(&str, &[(usize, usize)]); 3] = [
+        ("pmap", &full),
+        ("random 6×", &shuffled[..budgets[0]]),
+        ("random 1.5×", &shuffled[..budgets[2]]),
+    ];
     let mut correct = 0;
-    for (c, class) in Class::ALL.iter().enumerate() {
-        let mut meas = Measurement::simulate(&tests[c].0, &full, None)?;
-        meas.encode_model11()?;
-        let choice = choose_model(
-            &cands,
-            &full,
-            meas.channel_slice(0),
-            size,
-            size,
-            &CrossValidation::default(),
-        )?;
-        let ok = choice.best == c;
-        correct += usize::from(ok);
-        let own = choice.scores[c];
+    for (label, pairs) in sets {
         println!(
-            "{:<10} → {:<10} {}  (own cluster's CV error {:.4}, chosen {:.4})",
-            class.id(),
-            Class::ALL[choice.best].id(),
-            if ok { "ok" } else { "WRONG" },
-            own,
-            choice.scores[choice.best]
+            "\nCluster choice from the sparse measurement ({label}: {} pairs, log Y, 5-fold CV)",
+            pairs.len()
         );
+        let mut right = 0;
+        for (c, class) in Class::ALL.iter().enumerate() {
+            let mut meas = Measurement::simulate(&tests[c].0, pairs, None)?;
+            meas.encode_model11()?;
+            let choice = choose_model(
+                &cands,
+                pairs,
+                meas.channel_slice(0),
+                size,
+                size,
+                &CrossValidation::default(),
+            )?;
+            let ok = choice.best == c;
+            right += usize::from(ok);
+            let mut ranked: Vec<usize> = (0..cands.len()).collect();
+            ranked.sort_by(|&x, &y| choice.scores[x].total_cmp(&choice.scores[y]));
+            let runner_up =
+                ranked.iter().find(|&&i| i != choice.best).copied().unwrap_or(choice.best);
+            println!(
+                "{:<10} → {:<10} {:<5} own {:.4}, next best {} {:.4}",
+                class.id(),
+                Class::ALL[choice.best].id(),
+                if ok { "ok" } else { "WRONG" },
+                choice.scores[c],
+                Class::ALL[runner_up].id(),
+                choice.scores[runner_up]
+            );
+        }
+        println!("{right} of 9 assigned to their own class");
+        correct += right;
     }
-    println!(
-        "{correct} of 9 held-out materials assigned to their own class; {:.0} s in all",
-        start.elapsed().as_secs_f64()
-    );
+    println!("{correct} of 27 assignments correct; {:.0} s in all", start.elapsed().as_secs_f64());
     Ok(())
 }
