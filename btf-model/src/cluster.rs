@@ -440,6 +440,15 @@ fn fit_material_inner(
     }))
 }
 
+/// Whether a file name has the form [`Checkpoint::file_name`] gives (other files in the
+/// folder, such as a model written next to the checkpoints, are ignored).
+fn is_checkpoint_name(name: &str) -> bool {
+    let digits = name.bytes().take_while(u8::is_ascii_digit).count();
+    digits >= 4
+        && name[digits..].starts_with('-')
+        && ModelChannel::ALL.iter().any(|c| name.ends_with(&format!(".{}.safetensors", c.name())))
+}
+
 fn fit_one(
     fitter: &Fitter,
     data: ndarray::ArrayView2<'_, f32>,
@@ -558,7 +567,8 @@ fn assemble(
 /// The final step of a sharded fit: merges every checkpoint in `dir` (as written by
 /// [`fit_material`] jobs) into the cluster model, in material order along the same tree
 /// as [`fit_cluster`], keeping `keep` components (default: the `keep` the jobs were run
-/// with). Only headers are read up front; each basis is loaded when its turn comes.
+/// with). Only files named as [`Checkpoint::file_name`] makes them are considered; only
+/// headers are read up front, each basis is loaded when its turn comes.
 ///
 /// # Errors
 /// [`Error::Mismatch`] if no checkpoints are found, some materials or channels are
@@ -569,7 +579,7 @@ pub fn merge_checkpoints(dir: &Path, keep: Option<usize>) -> Result<ClusterModel
     for entry in entries {
         let path = entry.map_err(|e| Error::Io(btf_io::Error::io(dir, e)))?.path();
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
-        if name.ends_with(".safetensors") && !name.contains(".partial-") {
+        if is_checkpoint_name(name) {
             heads.push((Checkpoint::load_header(&path)?, path));
         }
     }
