@@ -6,6 +6,8 @@
 //! exit status 2; a closed stdout (`btf info x | head`) ends quietly with status 0.
 
 #![allow(clippy::print_stdout, clippy::print_stderr)]
+// Nested `if let`s read better here than let-chains; revisit when the CLI settles.
+#![allow(clippy::collapsible_if)]
 
 mod commands;
 mod progress;
@@ -59,6 +61,14 @@ enum Command {
     Fit(commands::fit::Args),
     /// Show what a model file holds: kind, sizes, samplings, training materials.
     ModelInfo(commands::model_info::Args),
+    /// Generate materials of the built-in procedural database as BTF files.
+    Synth(commands::synth::Args),
+    /// Write a contact sheet: the texture at a grid of (light, view) pairs, labelled.
+    Sheet(commands::sheet::Args),
+    /// Choose which (light, view) pairs to measure for a model: Algorithm 1, pmap7, …
+    Sample(commands::sample::Args),
+    /// Draw a sample set's light and view directions on the parabolic disk.
+    PlotSamples(commands::plot_samples::Args),
 }
 
 fn main() -> ExitCode {
@@ -88,6 +98,10 @@ fn main() -> ExitCode {
         Command::Demo(args) => commands::demo::run(args),
         Command::Fit(args) => commands::fit::run(args),
         Command::ModelInfo(args) => commands::model_info::run(args),
+        Command::Synth(args) => commands::synth::run(args),
+        Command::Sheet(args) => commands::sheet::run(args),
+        Command::Sample(args) => commands::sample::run(args),
+        Command::PlotSamples(args) => commands::plot_samples::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
