@@ -61,14 +61,6 @@ enum Command {
     Fit(commands::fit::Args),
     /// Show what a model file holds: kind, sizes, samplings, training materials.
     ModelInfo(commands::model_info::Args),
-    /// Generate materials of the built-in procedural database as BTF files.
-    Synth(commands::synth::Args),
-    /// Write a contact sheet: the texture at a grid of (light, view) pairs, labelled.
-    Sheet(commands::sheet::Args),
-    /// Choose which (light, view) pairs to measure for a model: Algorithm 1, pmap7, …
-    Sample(commands::sample::Args),
-    /// Draw a sample set's light and view directions on the parabolic disk.
-    PlotSamples(commands::plot_samples::Args),
 }
 
 fn main() -> ExitCode {
@@ -98,10 +90,6 @@ fn main() -> ExitCode {
         Command::Demo(args) => commands::demo::run(args),
         Command::Fit(args) => commands::fit::run(args),
         Command::ModelInfo(args) => commands::model_info::run(args),
-        Command::Synth(args) => commands::synth::run(args),
-        Command::Sheet(args) => commands::sheet::run(args),
-        Command::Sample(args) => commands::sample::run(args),
-        Command::PlotSamples(args) => commands::plot_samples::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
