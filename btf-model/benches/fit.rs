@@ -3,8 +3,9 @@
 //! 4096, and a quarter-size problem), the backend GEMM at the same shapes for reference
 //! (throughput in elements = flops, so criterion prints GFLOP/s), and the eigenspace merge.
 //!
-//! Besides the timings, the bench writes an accuracy table to stderr once per size: each
-//! fitter's projection error against the exact truncated SVD's (Eckart–Young optimum).
+//! Besides the timings, the bench writes a table to stderr once per size: each fitter's
+//! projection error against the Eckart–Young optimum (f64 SVD), its best-of-3 time and the
+//! rate of its large products next to the GEMM's, timed alternately in the same process.
 //! Benches are binaries, not libraries, so the print lints are lifted here.
 #![allow(clippy::print_stderr)]
 
@@ -37,15 +38,21 @@ fn data(n: usize, m: usize, seed: u64) -> Array2<f32> {
     btf_linalg::matmul(q1.view(), q2.t())
 }
 
+/// The fitters compared: the defaults, and the randomized SVD's neighbours.
 fn fitters() -> Vec<(String, Fitter)> {
-    let mut v = vec![("em-pca".to_string(), Fitter::EmPca(EmPcaParams::default()))];
-    for q in [1, 2, 3] {
-        v.push((
-            format!("randomized-q{q}"),
-            Fitter::RandomizedSvd(RandomizedSvdParams { oversample: 10, power_iterations: q }),
-        ));
-    }
-    v
+    let rnd =
+        |q, os| Fitter::RandomizedSvd(RandomizedSvdParams { oversample: os, power_iterations: q });
+    vec![
+        ("em-pca".to_string(), Fitter::EmPca(EmPcaParams::default())),
+        (
+            "em-pca-tol1e-4".to_string(),
+            Fitter::EmPca(EmPcaParams { tolerance: 1e-4, ..EmPcaParams::default() }),
+        ),
+        ("randomized".to_string(), Fitter::default()),
+        ("randomized-q2-os10".to_string(), rnd(2, 10)),
+        ("randomized-q2-os50".to_string(), rnd(2, 50)),
+        ("randomized-q4-os20".to_string(), rnd(4, 20)),
+    ]
 }
 
 /// The relative projection error of `d` on `u`, all in f64 (the f32 products would
@@ -57,36 +64,71 @@ fn error64(u: &Array2<f32>, d: &Array2<f64>) -> f64 {
     (r.iter().map(|x| x * x).sum::<f64>() / d.iter().map(|x| x * x).sum::<f64>()).sqrt()
 }
 
-/// The Eckart–Young optimum from the f64 singular values, then each fitter's error.
+/// Shortest of `runs` timings (the least disturbed one on a shared machine).
+fn best_of<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut best = f64::INFINITY;
+    let mut out = None;
+    for _ in 0..runs {
+        let t = Instant::now();
+        let r = f();
+        best = best.min(t.elapsed().as_secs_f64());
+        out = Some(r);
+    }
+    (best, out.expect("runs >= 1"))
+}
+
+/// Flops of the large products a fitter does (QRs and small SVDs not counted):
+/// randomized `(2 + 2q)·2nml`, EM-PCA `(4t + 2)·nmk` for `t` iterations.
+fn useful_flops(fitter: &Fitter, n: usize, m: usize, k: usize, iterations: usize) -> Option<f64> {
+    let (n, m, k) = (n as f64, m as f64, k as f64);
+    match fitter {
+        Fitter::RandomizedSvd(p) => {
+            let l = (k + p.oversample as f64).min(m);
+            Some((2.0 + 2.0 * p.power_iterations as f64) * 2.0 * n * m * l)
+        }
+        Fitter::EmPca(_) => Some((4.0 * iterations as f64 + 2.0) * n * m * k),
+        Fitter::ExactSvd => None,
+    }
+}
+
+/// The Eckart–Young optimum from the f64 singular values, then each fitter's error, its
+/// best-of-3 time, and the rate of its large products next to the backend GEMM's
+/// (`D·B`, n×m·m×k, best of 5, timed in between so both see the same machine load).
 fn accuracy_table(d: &Array2<f32>, k: usize) {
+    let (n, m) = d.dim();
     let d64 = d.mapv(f64::from);
     let s = btf_linalg::singular_values(d64.view()).unwrap();
     let total: f64 = s.iter().map(|x| x * x).sum();
     let best = (s.iter().skip(k).map(|x| x * x).sum::<f64>() / total).sqrt();
-    eprintln!(
-        "accuracy {}×{} → {k}: optimum projection error {best:.6} (f64 SVD)",
-        d.nrows(),
-        d.ncols()
-    );
+    let b = data(m, k, 3);
+    let gemm = || {
+        let (t, _) = best_of(5, || btf_linalg::matmul(d.view(), b.view()));
+        2.0 * (n * m * k) as f64 / t / 1e9
+    };
+    eprintln!("accuracy {n}×{m} → {k}: optimum projection error {best:.6} (f64 SVD)");
     let mut all = fitters();
-    all.push((
-        "em-pca-tol1e-4".into(),
-        Fitter::EmPca(EmPcaParams { tolerance: 1e-4, ..EmPcaParams::default() }),
-    ));
     all.push(("exact".into(), Fitter::ExactSvd));
     for (name, fitter) in all {
-        let t = Instant::now();
-        let space = fitter.fit(d.view(), k, 1).unwrap();
-        let secs = t.elapsed().as_secs_f64();
+        let gemm_before = gemm();
+        let (secs, space) = best_of(3, || fitter.fit(d.view(), k, 1).unwrap());
+        let gemm_rate = gemm_before.max(gemm());
         let err = error64(&space.basis, &d64);
-        let extra = match fitter {
-            Fitter::EmPca(p) => {
-                format!(", {} iterations", p.fit_with_report(d.view(), k, 1).unwrap().1.iterations)
-            }
-            _ => String::new(),
+        let iterations = match fitter {
+            Fitter::EmPca(p) => p.fit_with_report(d.view(), k, 1).unwrap().1.iterations,
+            _ => 0,
         };
+        let rate = useful_flops(&fitter, n, m, k, iterations)
+            .map(|f| {
+                format!(
+                    ", {:.1} GFLOP/s = {:.0} % of GEMM {gemm_rate:.1}",
+                    f / secs / 1e9,
+                    100.0 * f / secs / 1e9 / gemm_rate
+                )
+            })
+            .unwrap_or_default();
+        let its = if iterations > 0 { format!(", {iterations} iterations") } else { String::new() };
         eprintln!(
-            "  {name:>15}: {secs:.3} s, error {err:.6} ({:+.3} % vs optimum){extra}",
+            "  {name:>19}: {secs:.3} s, error {err:.6} ({:+.3} % vs optimum){its}{rate}",
             100.0 * (err / best - 1.0)
         );
     }
@@ -104,7 +146,11 @@ fn bench_fit(c: &mut Criterion) {
                 b.iter(|| Fitter::ExactSvd.fit(d.view(), k, 0).unwrap())
             });
         }
-        for (name, fitter) in fitters() {
+        // The defaults and the previous randomized default; the others only in the table.
+        for (name, fitter) in fitters()
+            .into_iter()
+            .filter(|(n, _)| ["em-pca", "randomized", "randomized-q2-os10"].contains(&n.as_str()))
+        {
             group.bench_with_input(BenchmarkId::new(name, &id), &d, |b, d| {
                 b.iter(|| fitter.fit(d.view(), k, 1).unwrap())
             });

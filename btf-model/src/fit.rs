@@ -161,15 +161,15 @@ impl EmPcaParams {
 /// re-orthonormalised power steps, an SVD of the small projected matrix.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RandomizedSvdParams {
-    /// Extra sketch columns beyond `k` (default 10).
+    /// Extra sketch columns beyond `k` (default 20).
     pub oversample: usize,
-    /// Power iterations `(AAᵀ)^q` (default 2; each costs two passes over the data).
+    /// Power iterations `(AAᵀ)^q` (default 3; each costs two passes over the data).
     pub power_iterations: usize,
 }
 
 impl Default for RandomizedSvdParams {
     fn default() -> Self {
-        RandomizedSvdParams { oversample: 10, power_iterations: 2 }
+        RandomizedSvdParams { oversample: 20, power_iterations: 3 }
     }
 }
 
@@ -202,8 +202,9 @@ pub enum Fitter {
 }
 
 impl Default for Fitter {
-    /// The randomized SVD with its defaults: at 4096×1764 → 200 it was as accurate as
-    /// EM-PCA and several times faster (ARCHITECTURE.md, btf-model).
+    /// The randomized SVD with its defaults (3 power iterations, oversampling 20): on a
+    /// BTF-like spectrum at 4096×1764 → 200 it came within 0.5 % of the optimal projection
+    /// error with less than half of EM-PCA's matrix products (ARCHITECTURE.md, btf-model).
     fn default() -> Self {
         Fitter::RandomizedSvd(RandomizedSvdParams::default())
     }

@@ -112,7 +112,7 @@ fn fitters_round_trip_through_json_and_names() {
     }
     assert_eq!(
         serde_json::to_value(Fitter::default()).unwrap(),
-        serde_json::json!({"method": "randomized_svd", "oversample": 10, "power_iterations": 2})
+        serde_json::json!({"method": "randomized_svd", "oversample": 20, "power_iterations": 3})
     );
 }
 
