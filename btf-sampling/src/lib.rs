@@ -36,6 +36,7 @@ mod error;
 #[doc(hidden)]
 pub mod fast;
 pub mod greedy;
+pub mod plot;
 pub mod pmap;
 pub mod product;
 pub mod random;
