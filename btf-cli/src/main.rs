@@ -61,6 +61,12 @@ enum Command {
     Fit(commands::fit::Args),
     /// Show what a model file holds: kind, sizes, samplings, training materials.
     ModelInfo(commands::model_info::Args),
+    /// Simulate a sparse measurement of a full BTF: EXR images at a sample set's pairs.
+    Measure(commands::measure::Args),
+    /// Reconstruct a full BTF from sparse measurements with a cluster model.
+    Reconstruct(commands::reconstruct::Args),
+    /// Simulate, reconstruct and report projection and reconstruction errors.
+    Eval(commands::eval::Args),
 }
 
 fn main() -> ExitCode {
@@ -90,6 +96,9 @@ fn main() -> ExitCode {
         Command::Demo(args) => commands::demo::run(args),
         Command::Fit(args) => commands::fit::run(args),
         Command::ModelInfo(args) => commands::model_info::run(args),
+        Command::Measure(args) => commands::measure::run(args),
+        Command::Reconstruct(args) => commands::reconstruct::run(args),
+        Command::Eval(args) => commands::eval::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -5,9 +5,12 @@
 pub mod abrdf;
 pub mod convert;
 pub mod demo;
+pub mod eval;
 pub mod fit;
 pub mod info;
+pub mod measure;
 pub mod model_info;
+pub mod reconstruct;
 pub mod render;
 pub mod texture;
 

@@ -1,0 +1,130 @@
+//! `btf eval --model MODEL --samples SAMPLES.json FULL [--ridge …] [--json]
+//! [--error-image L,V -o err.png]`: simulate a sparse measurement of a fully measured
+//! material, reconstruct it, and report the errors.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, bail};
+use btf_io::ReadOptions;
+use btf_model::ClusterModel;
+use btf_recon::{DEFAULT_BATCH_BYTES, Noise, ReconParams, difference_image, evaluate, write_png};
+use btf_sampling::SampleSetFile;
+
+use super::measure::parse_noise;
+use super::reconstruct::{Ridge, channel_refs, parse_ridge, solver};
+use super::{emit, emit_json};
+use crate::progress::Bars;
+
+/// Parses `L,V` (light and view indices).
+fn parse_pair(s: &str) -> Result<(usize, usize), String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    match parts.as_slice() {
+        [l, v] => Ok((
+            l.parse().map_err(|_| format!("{l:?} is not a light index"))?,
+            v.parse().map_err(|_| format!("{v:?} is not a view index"))?,
+        )),
+        _ => Err(format!("expected L,V (light and view index), got {s:?}")),
+    }
+}
+
+/// Simulate, reconstruct and report projection and reconstruction errors.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:\n  \
+    btf eval --model leather.safetensors --samples pmap7.json leather04.btf\n  \
+    btf eval --model leather.safetensors --samples half.json leather04.btf --ridge auto --json\n  \
+    btf eval --model wood.safetensors --samples alg1.json wood02.btf --error-image 0,0 -o err.png\n\n\
+    Errors are relative Frobenius norms per colour-model-11 channel (log_y, u_over_y,\n\
+    v_over_y); the projection U(UᵀB) on the same patch layout is the lower bound.\n\
+    psnr_rgb is over linear RGB with the reference's maximum as peak; seconds is the\n\
+    reconstruction's wall time. The error image is |rec − full|·20 at pair L,V.")]
+pub struct Args {
+    /// The fully measured material.
+    pub full: PathBuf,
+    /// The cluster model file.
+    #[arg(long, value_name = "MODEL")]
+    pub model: PathBuf,
+    /// The sample set to simulate.
+    #[arg(long, value_name = "SAMPLES.json")]
+    pub samples: PathBuf,
+    /// Ridge regularisation: `auto` (cross-validated) or a λ relative to ‖MUΣ‖₂².
+    #[arg(long, value_name = "auto|λ", value_parser = parse_ridge)]
+    pub ridge: Option<Ridge>,
+    /// Sensor noise `SHOT,READ` on the simulated measurement (see `btf measure`).
+    #[arg(long, value_name = "SHOT,READ", value_parser = parse_noise)]
+    pub noise: Option<(f64, f64)>,
+    /// Seed of the noise and of the cross-validation folds.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Write the 20× absolute-difference image at this (light, view) pair.
+    #[arg(long, value_name = "L,V", value_parser = parse_pair, requires = "output")]
+    pub error_image: Option<(usize, usize)>,
+    /// The difference image (.png).
+    #[arg(short, long, value_name = "err.png", requires = "error_image")]
+    pub output: Option<PathBuf>,
+    /// Scale of the difference image.
+    #[arg(long, default_value_t = 20.0)]
+    pub scale: f32,
+    /// Print JSON (stable keys: projection_error, reconstruction_error, psnr_rgb, seconds).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `btf eval`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let model = ClusterModel::load(&args.model)
+        .with_context(|| format!("loading {}", args.model.display()))?;
+    let bars = Bars::new();
+    let mut full = btf_io::read_with(&args.full, &ReadOptions::default(), &bars)
+        .with_context(|| format!("reading {}", args.full.display()))?;
+    if full.is_model11() {
+        full.decode_model11()?;
+    }
+    let set = SampleSetFile::read(&args.samples)?.sample_set()?;
+    let pairs = btf_recon::sample_pairs(&set, model.channel(btf_color::ModelChannel::LogY))?;
+    let noise = args.noise.map(|(shot, read)| Noise { shot, read, seed: args.seed });
+    let params =
+        ReconParams { solver: solver(args.ridge, args.seed), batch_bytes: DEFAULT_BATCH_BYTES };
+    let (eval, rec) =
+        evaluate(&channel_refs(&model), &full, pairs, noise.as_ref(), &params, &bars)?;
+    if let (Some((l, v)), Some(path)) = (args.error_image, &args.output) {
+        if l >= full.lights().len() || v >= full.views().len() {
+            bail!(
+                "--error-image {l},{v} is outside the {}×{} directions",
+                full.lights().len(),
+                full.views().len()
+            );
+        }
+        let img = difference_image(&full, &rec, l, v, args.scale)?;
+        write_png(path, &img)?;
+        log::info!("wrote {}", path.display());
+    }
+    if args.json {
+        let mut value = serde_json::to_value(&eval)?;
+        value["model"] = args.model.display().to_string().into();
+        value["samples"] = args.samples.display().to_string().into();
+        value["pairs"] = pairs.len().into();
+        return emit_json(&value);
+    }
+    let row = |name: &str, e: btf_recon::ChannelErrors| {
+        format!(
+            "{name:<16} {:>8.3} % {:>8.3} % {:>8.3} %\n",
+            100.0 * e.log_y,
+            100.0 * e.u_over_y,
+            100.0 * e.v_over_y
+        )
+    };
+    let mut text = format!(
+        "{} with {} ({} pairs)\n{:<16} {:>10} {:>10} {:>10}\n",
+        args.full.display(),
+        args.model.display(),
+        pairs.len(),
+        "",
+        "log_y",
+        "u_over_y",
+        "v_over_y"
+    );
+    text.push_str(&row("projection", eval.projection_error));
+    text.push_str(&row("reconstruction", eval.reconstruction_error));
+    text.push_str(&format!("psnr_rgb {:.2} dB, {:.2} s\n", eval.psnr_rgb, eval.seconds));
+    emit(&text)
+}

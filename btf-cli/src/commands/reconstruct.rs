@@ -1,0 +1,267 @@
+//! `btf reconstruct --model MODEL|--models DIR --samples SAMPLES.json --measurements DIR
+//! [--ridge auto|λ] -o OUT.btf`: a full BTF from a lab's sparse measurement.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use btf_io::{Format, Limits, WriteOptions};
+use btf_model::{ClusterModel, LinearModel, ModelInfo};
+use btf_recon::{
+    ChannelModels, CrossValidation, DEFAULT_BATCH_BYTES, DEFAULT_DIRECTION_TOLERANCE_DEG,
+    Measurement, ReconParams, Solver, choose_model, reconstruct_material,
+};
+use btf_sampling::SampleSetFile;
+
+use super::{emit, emit_json};
+use crate::progress::Bars;
+
+/// How coefficients are solved: the paper's pseudo-inverse, or ridge.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Ridge {
+    /// λ by cross-validation on held-out measured pairs.
+    Auto,
+    /// A fixed λ relative to ‖MUΣ‖₂².
+    Fixed(f64),
+}
+
+/// Parses `auto` or a positive number.
+pub fn parse_ridge(s: &str) -> Result<Ridge, String> {
+    if s == "auto" {
+        return Ok(Ridge::Auto);
+    }
+    match s.parse::<f64>() {
+        Ok(l) if l.is_finite() && l > 0.0 => Ok(Ridge::Fixed(l)),
+        _ => Err(format!("expected `auto` or a positive relative λ, got {s:?}")),
+    }
+}
+
+/// The solver for `--ridge` (none: pseudo-inverse), with the fold seed for `auto`.
+pub fn solver(ridge: Option<Ridge>, seed: u64) -> Solver {
+    match ridge {
+        None => Solver::PseudoInverse { rcond: None },
+        Some(Ridge::Fixed(relative_lambda)) => Solver::Ridge { relative_lambda },
+        Some(Ridge::Auto) => {
+            Solver::RidgeCv(CrossValidation { seed, ..CrossValidation::default() })
+        }
+    }
+}
+
+/// The three channel models of a cluster model, as btf-recon takes them.
+pub fn channel_refs(model: &ClusterModel) -> ChannelModels<'_> {
+    let [a, b, c] = model.channels();
+    [a, b, c]
+}
+
+/// Reconstruct a full BTF from sparse measurements (EXR images + manifest).
+#[derive(Debug, clap::Args)]
+#[command(
+    group(clap::ArgGroup::new("model_choice").required(true).args(["model", "models"])),
+    after_help = "Examples:\n  \
+    btf reconstruct --model leather.safetensors --samples pmap7.json --measurements measured/ -o rec.btf\n  \
+    btf reconstruct --models models/ --samples pmap7.json --measurements measured/ --ridge auto -o rec.btf\n\n\
+    Each image is matched to the model's sampling by its directions (nearest within\n\
+    --tolerance degrees); the sample set's pairs must all be present. --ridge auto picks\n\
+    λ by 5-fold cross-validation on held-out measured pairs; with --models the cluster\n\
+    whose cross-validated log-Y residual is smallest is used. The output format follows\n\
+    OUT's extension (.bdi → BDI, .btf → DFMF) unless --format is given."
+)]
+pub struct Args {
+    /// The cluster model file.
+    #[arg(long, value_name = "MODEL")]
+    pub model: Option<PathBuf>,
+    /// A folder of cluster model files (*.safetensors): choose one by cross-validation.
+    #[arg(long, value_name = "DIR")]
+    pub models: Option<PathBuf>,
+    /// The sample set that was measured.
+    #[arg(long, value_name = "SAMPLES.json")]
+    pub samples: PathBuf,
+    /// The measurement folder (EXR images + manifest.json).
+    #[arg(long, value_name = "DIR")]
+    pub measurements: PathBuf,
+    /// Ridge regularisation: `auto` (cross-validated) or a λ relative to ‖MUΣ‖₂².
+    #[arg(long, value_name = "auto|λ", value_parser = parse_ridge)]
+    pub ridge: Option<Ridge>,
+    /// Direction matching tolerance in degrees.
+    #[arg(long, value_name = "DEG", default_value_t = DEFAULT_DIRECTION_TOLERANCE_DEG)]
+    pub tolerance: f64,
+    /// Seed of the cross-validation folds.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output format: bdi or dfmf (default: from OUT's extension).
+    #[arg(long, value_name = "bdi|dfmf")]
+    pub format: Option<String>,
+    /// DFMF output: components per channel (default all).
+    #[arg(long, value_name = "K")]
+    pub components: Option<usize>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// The reconstructed BTF.
+    #[arg(short, long, value_name = "OUT")]
+    pub output: PathBuf,
+}
+
+/// The output format from `--format` or the extension.
+pub fn output_format(format: Option<&str>, path: &Path) -> anyhow::Result<Format> {
+    match format {
+        Some(name) => match Format::from_name(name) {
+            Some(f @ (Format::Bdi | Format::Dfmf | Format::Fmf)) => Ok(f),
+            _ => bail!("--format must be bdi, dfmf or fmf, got {name:?}"),
+        },
+        None => match Format::from_extension(path) {
+            Some(f @ (Format::Bdi | Format::Dfmf)) => Ok(f),
+            _ => bail!(
+                "cannot tell the output format from {}; use --format bdi|dfmf",
+                path.display()
+            ),
+        },
+    }
+}
+
+/// Model files of a folder, sorted: every `*.safetensors` whose metadata is a cluster model.
+fn model_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))? {
+        let path = entry?.path();
+        if path.extension().is_some_and(|e| e == "safetensors") {
+            match ModelInfo::read(&path) {
+                Ok(_) => files.push(path),
+                Err(e) => log::debug!("skipping {}: {e}", path.display()),
+            }
+        }
+    }
+    files.sort();
+    if files.is_empty() {
+        bail!("{} holds no cluster model files (*.safetensors)", dir.display());
+    }
+    Ok(files)
+}
+
+/// Runs `btf reconstruct`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let format = output_format(args.format.as_deref(), &args.output)?;
+    let files = match (&args.model, &args.models) {
+        (Some(m), _) => vec![m.clone()],
+        (None, Some(dir)) => model_files(dir)?,
+        (None, None) => bail!("--model or --models is required"),
+    };
+    let models: Vec<ClusterModel> = files
+        .iter()
+        .map(|f| ClusterModel::load(f).with_context(|| format!("loading {}", f.display())))
+        .collect::<anyhow::Result<_>>()?;
+    let first = &models[0];
+    let (lights, views) = (first.info().lights.clone(), first.info().views.clone());
+    for (m, f) in models.iter().zip(&files) {
+        if !m.info().lights.same_directions(&lights, 1e-6)
+            || !m.info().views.same_directions(&views, 1e-6)
+        {
+            bail!("{} is defined on other directions than {}", f.display(), files[0].display());
+        }
+    }
+    let set = SampleSetFile::read(&args.samples)?.sample_set()?;
+    let pairs = btf_recon::sample_pairs(&set, first.channel(btf_color::ModelChannel::LogY))?;
+    let measured = Measurement::read_exr_dir(
+        &args.measurements,
+        lights,
+        views,
+        args.tolerance,
+        &Limits::default(),
+    )
+    .with_context(|| format!("reading the measurements in {}", args.measurements.display()))?;
+    let measured = measured.reordered(pairs)?;
+    log::info!(
+        "{} measured pairs of {}×{} texels",
+        pairs.len(),
+        measured.width(),
+        measured.height()
+    );
+
+    let start = Instant::now();
+    let solver = solver(args.ridge, args.seed);
+    let (chosen, scores) = if models.len() > 1 {
+        let mut log_y = measured.clone();
+        log_y.encode_model11()?;
+        let cands: Vec<&dyn LinearModel> = models
+            .iter()
+            .map(|m| m.channel(btf_color::ModelChannel::LogY) as &dyn LinearModel)
+            .collect();
+        let cv = match &solver {
+            Solver::RidgeCv(cv) => cv.clone(),
+            _ => CrossValidation { seed: args.seed, ..CrossValidation::default() },
+        };
+        let choice = choose_model(
+            &cands,
+            pairs,
+            log_y.channel_slice(0),
+            measured.width(),
+            measured.height(),
+            &cv,
+        )?;
+        log::info!(
+            "chose {} (held-out log-Y error {:.4})",
+            files[choice.best].display(),
+            choice.scores[choice.best]
+        );
+        (choice.best, Some(choice.scores))
+    } else {
+        (0, None)
+    };
+    let params = ReconParams { solver, batch_bytes: DEFAULT_BATCH_BYTES };
+    let bars = Bars::new();
+    let (btf, reports) =
+        reconstruct_material(&channel_refs(&models[chosen]), &measured, &params, &bars)?;
+    let seconds = start.elapsed().as_secs_f64();
+    btf_io::write_with(
+        &args.output,
+        &btf,
+        &WriteOptions { format, components: args.components },
+        &bars,
+    )
+    .with_context(|| format!("writing {}", args.output.display()))?;
+
+    if args.json {
+        let mut value = serde_json::json!({
+            "output": args.output.display().to_string(),
+            "model": files[chosen].display().to_string(),
+            "pairs": pairs.len(),
+            "width": btf.width(),
+            "height": btf.height(),
+            "seconds": seconds,
+            "channels": reports,
+        });
+        if let Some(scores) = scores {
+            value["model_scores"] = files
+                .iter()
+                .zip(scores)
+                .map(|(f, s)| serde_json::json!({"model": f.display().to_string(), "cv_error": s}))
+                .collect();
+        }
+        return emit_json(&value);
+    }
+    let mut text = format!(
+        "wrote {} ({}, {}×{} texels) from {} pairs with {} in {seconds:.2} s\n",
+        args.output.display(),
+        format.name(),
+        btf.width(),
+        btf.height(),
+        pairs.len(),
+        files[chosen].display()
+    );
+    if let Some(scores) = scores {
+        for (f, s) in files.iter().zip(scores) {
+            text.push_str(&format!("  cv log_y error {s:.4}  {}\n", f.display()));
+        }
+    }
+    for r in &reports {
+        text.push_str(&format!(
+            "  {:<9} rank {}/{} κ {:.3e}{}\n",
+            r.channel,
+            r.solve.rank,
+            r.solve.components,
+            r.solve.condition,
+            r.solve.relative_lambda.map(|l| format!(" λ {l:.2e}·σmax²")).unwrap_or_default()
+        ));
+    }
+    emit(&text)
+}

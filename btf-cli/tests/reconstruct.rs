@@ -1,0 +1,186 @@
+//! `btf measure`, `btf reconstruct` and `btf eval` end to end on a tiny fitted model.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn btf(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_btf")).args(args).output().expect("the binary runs")
+}
+
+#[track_caller]
+fn ok(args: &[&str]) -> String {
+    let out = btf(args);
+    assert!(out.status.success(), "btf {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).unwrap()
+}
+
+fn p(dir: &Path, name: &str) -> String {
+    dir.join(name).display().to_string()
+}
+
+/// Two cluster models, a held-out material, a sample set; then measure → reconstruct
+/// (one model, a folder of two with the choice, ridge) → eval (JSON keys), and the
+/// errors a lab meets: an image at a direction the model does not know, a missing pair.
+#[test]
+fn measure_reconstruct_eval() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let models = d.join("models");
+    std::fs::create_dir(&models).unwrap();
+    let common = [
+        "--size",
+        "9",
+        "--sampling",
+        "hemi2x6",
+        "--components",
+        "8,4,4",
+        "--keep",
+        "24",
+        "--materials",
+        "1-4",
+    ];
+    for class in ["leather", "wood"] {
+        let mut args = vec!["fit", "--class", class];
+        args.extend(common);
+        let out = p(&models, &format!("{class}.safetensors"));
+        args.extend(["-o", &out]);
+        ok(&args);
+    }
+    let leather = p(&models, "leather.safetensors");
+    let test = p(d, "leather12.bdi");
+    ok(&[
+        "synth",
+        "--class",
+        "leather",
+        "--index",
+        "12",
+        "--size",
+        "9",
+        "--sampling",
+        "hemi2x6",
+        "-o",
+        &test,
+    ]);
+    let samples = p(d, "s.json");
+    ok(&["sample", "--model", &leather, "--strategy", "random", "--budget", "12", "-o", &samples]);
+
+    let meas = p(d, "meas");
+    let text = ok(&[
+        "measure",
+        &test,
+        "--samples",
+        &samples,
+        "--noise",
+        "1e-6,1e-5",
+        "--seed",
+        "1",
+        "-o",
+        &meas,
+    ]);
+    assert!(text.contains("wrote 12 images"), "{text}");
+    assert!(Path::new(&meas).join("manifest.json").is_file());
+
+    let rec = p(d, "rec.bdi");
+    let text = ok(&[
+        "reconstruct",
+        "--model",
+        &leather,
+        "--samples",
+        &samples,
+        "--measurements",
+        &meas,
+        "-o",
+        &rec,
+    ]);
+    assert!(text.contains("rank 24/24"), "{text}");
+    let back = btf_io::read(Path::new(&rec), &btf_io::ReadOptions::default()).unwrap();
+    assert_eq!((back.width(), back.height(), back.pairs()), (9, 9, 121));
+
+    let models_dir = models.display().to_string();
+    let json = ok(&[
+        "reconstruct",
+        "--models",
+        &models_dir,
+        "--samples",
+        &samples,
+        "--measurements",
+        &meas,
+        "--ridge",
+        "auto",
+        "--json",
+        "-o",
+        &rec,
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!(v["model"].as_str().unwrap().ends_with("leather.safetensors"), "{v}");
+    assert_eq!(v["model_scores"].as_array().unwrap().len(), 2);
+    assert!(v["channels"][0]["solve"]["relative_lambda"].is_number(), "{v}");
+
+    let err_png = p(d, "err.png");
+    let json = ok(&[
+        "eval",
+        "--model",
+        &leather,
+        "--samples",
+        &samples,
+        &test,
+        "--json",
+        "--error-image",
+        "0,0",
+        "-o",
+        &err_png,
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    for key in ["projection_error", "reconstruction_error"] {
+        for ch in ["log_y", "u_over_y", "v_over_y"] {
+            let e = v[key][ch].as_f64().unwrap_or(f64::NAN);
+            assert!(e.is_finite() && e >= 0.0, "{key}.{ch} in {v}");
+        }
+    }
+    assert!(v["psnr_rgb"].is_number() && v["seconds"].is_number(), "{v}");
+    assert!(v["reconstruction_error"]["log_y"].as_f64() >= v["projection_error"]["log_y"].as_f64());
+    assert!(image::open(&err_png).unwrap().width() == 9);
+    let table = ok(&["eval", "--model", &leather, "--samples", &samples, &test]);
+    assert!(table.contains("projection") && table.contains("psnr_rgb"), "{table}");
+
+    // A lab image 5° off every sampled light: the error names the file.
+    let manifest_path = Path::new(&meas).join("manifest.json");
+    let mut manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&manifest_path).unwrap()).unwrap();
+    let file = manifest["entries"][3]["file"].as_str().unwrap().to_string();
+    let theta = manifest["entries"][3]["light"][0].as_f64().unwrap();
+    manifest["entries"][3]["light"][0] = (theta + 5.0).into();
+    std::fs::write(&manifest_path, serde_json::to_string(&manifest).unwrap()).unwrap();
+    let out = btf(&[
+        "reconstruct",
+        "--model",
+        &leather,
+        "--samples",
+        &samples,
+        "--measurements",
+        &meas,
+        "-o",
+        &rec,
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains(&file) && stderr.contains("tolerance"),
+        "{stderr}"
+    );
+    // The same image dropped from the manifest: a sample-set pair was not measured.
+    manifest["entries"].as_array_mut().unwrap().remove(3);
+    std::fs::write(&manifest_path, serde_json::to_string(&manifest).unwrap()).unwrap();
+    let out = btf(&[
+        "reconstruct",
+        "--model",
+        &leather,
+        "--samples",
+        &samples,
+        "--measurements",
+        &meas,
+        "-o",
+        &rec,
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && stderr.contains("was not measured"), "{stderr}");
+}
