@@ -67,6 +67,10 @@ enum Command {
     Reconstruct(commands::reconstruct::Args),
     /// Simulate, reconstruct and report projection and reconstruction errors.
     Eval(commands::eval::Args),
+    /// Choose which (light, view) pairs to measure for a model: Algorithm 1, pmap7, …
+    Sample(commands::sample::Args),
+    /// Draw a sample set's light and view directions on the parabolic disk.
+    PlotSamples(commands::plot_samples::Args),
 }
 
 fn main() -> ExitCode {
@@ -99,6 +103,8 @@ fn main() -> ExitCode {
         Command::Measure(args) => commands::measure::run(args),
         Command::Reconstruct(args) => commands::reconstruct::run(args),
         Command::Eval(args) => commands::eval::run(args),
+        Command::Sample(args) => commands::sample::run(args),
+        Command::PlotSamples(args) => commands::plot_samples::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -10,8 +10,10 @@ pub mod fit;
 pub mod info;
 pub mod measure;
 pub mod model_info;
+pub mod plot_samples;
 pub mod reconstruct;
 pub mod render;
+pub mod sample;
 pub mod texture;
 
 use std::io::Write;
