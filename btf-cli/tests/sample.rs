@@ -35,10 +35,22 @@ fn basis(rows: usize, k: usize, seed: u64) -> Array2<f32> {
 fn save_model(path: &Path) {
     let s = Sampling::regular_hemisphere(2, 6);
     let rows = s.len() * s.len();
-    let channels = [(ModelChannel::LogY, 10), (ModelChannel::UOverY, 4), (ModelChannel::VOverY, 4)].map(|(c, k)| {
-        ChannelModel::new(ModelKind::Abrdf, c, s.clone(), s.clone(), basis(rows, k, k as u64), Array1::ones(k)).unwrap()
-    });
-    ClusterModel::new(channels, vec!["test".into()], 1, serde_json::Value::Null).unwrap().save(path).unwrap();
+    let channels = [(ModelChannel::LogY, 10), (ModelChannel::UOverY, 4), (ModelChannel::VOverY, 4)]
+        .map(|(c, k)| {
+            ChannelModel::new(
+                ModelKind::Abrdf,
+                c,
+                s.clone(),
+                s.clone(),
+                basis(rows, k, k as u64),
+                Array1::ones(k),
+            )
+            .unwrap()
+        });
+    ClusterModel::new(channels, vec!["test".into()], 1, serde_json::Value::Null)
+        .unwrap()
+        .save(path)
+        .unwrap();
 }
 
 #[test]
@@ -55,33 +67,65 @@ fn sample_then_plot() {
         ("greedy", vec!["--budget", "14", "--steps", "20"]),
     ] {
         let out_file = dir.path().join(format!("{strategy}.json"));
-        let mut args = vec!["sample", "--model", m, "--strategy", strategy, "--seed", "3", "-o", out_file.to_str().unwrap(), "--json"];
+        let mut args = vec![
+            "sample",
+            "--model",
+            m,
+            "--strategy",
+            strategy,
+            "--seed",
+            "3",
+            "-o",
+            out_file.to_str().unwrap(),
+            "--json",
+        ];
         args.extend(extra);
         let out = btf(&args);
         assert!(out.status.success(), "{strategy}: {}", String::from_utf8_lossy(&out.stderr));
         let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        let file: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out_file).unwrap()).unwrap();
+        let file: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&out_file).unwrap()).unwrap();
         assert_eq!(file["strategy"], strategy);
         assert_eq!(file["seed"], 3);
         assert_eq!(summary["kappa"], file["kappa"]);
         assert!(file["kappa"].as_f64().unwrap() >= 1.0);
-        assert_eq!(file["pairs"].as_array().unwrap().len(), file["cost"]["pairs"].as_u64().unwrap() as usize);
-        assert_eq!(file["directions"].as_array().unwrap().len(), file["pairs"].as_array().unwrap().len());
+        assert_eq!(
+            file["pairs"].as_array().unwrap().len(),
+            file["cost"]["pairs"].as_u64().unwrap() as usize
+        );
+        assert_eq!(
+            file["directions"].as_array().unwrap().len(),
+            file["pairs"].as_array().unwrap().len()
+        );
         assert_eq!(file["model"]["components"], 10);
         if strategy == "product" {
-            assert_eq!((file["cost"]["lights"].as_u64(), file["cost"]["cameras"].as_u64()), (Some(4), Some(4)));
+            assert_eq!(
+                (file["cost"]["lights"].as_u64(), file["cost"]["cameras"].as_u64()),
+                (Some(4), Some(4))
+            );
         }
         let png = dir.path().join(format!("{strategy}.png"));
-        let out = btf(&["plot-samples", out_file.to_str().unwrap(), "-o", png.to_str().unwrap(), "--size", "120"]);
+        let out = btf(&[
+            "plot-samples",
+            out_file.to_str().unwrap(),
+            "-o",
+            png.to_str().unwrap(),
+            "--size",
+            "120",
+        ]);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let img = image::open(&png).unwrap();
         assert_eq!((img.width(), img.height()), (240, 120));
     }
     // k = 10 needs 10 pairs: a budget of 9 is refused with the numbers, exit status 2.
-    let out = btf(&["sample", "--model", m, "--strategy", "alg1", "--budget", "9", "-o", "/dev/null"]);
+    let out =
+        btf(&["sample", "--model", m, "--strategy", "alg1", "--budget", "9", "-o", "/dev/null"]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.starts_with("error:") && err.contains("9 pairs") && err.contains("k = 10"), "{err}");
+    assert!(
+        err.starts_with("error:") && err.contains("9 pairs") && err.contains("k = 10"),
+        "{err}"
+    );
     let out = btf(&["sample", "--model", m, "--strategy", "annealing", "-o", "/dev/null"]);
     assert_eq!(out.status.code(), Some(2));
 }

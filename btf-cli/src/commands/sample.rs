@@ -60,8 +60,9 @@ pub struct Args {
 
 /// Runs `btf sample`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let channel = ModelChannel::from_name(&args.channel)
-        .with_context(|| format!("unknown channel {:?} (log_y, u_over_y, v_over_y)", args.channel))?;
+    let channel = ModelChannel::from_name(&args.channel).with_context(|| {
+        format!("unknown channel {:?} (log_y, u_over_y, v_over_y)", args.channel)
+    })?;
     let params = StrategyParams { steps: args.steps, patience: args.patience };
     let strategy = strategy_by_name(&args.strategy, &params)?;
     let cluster = ClusterModel::load(&args.model)
