@@ -89,10 +89,11 @@ impl Direction {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+    use std::f64::consts::{FRAC_PI_2, PI};
 
     proptest! {
         #[test]
-        fn spherical_round_trip(theta in 0.0f64..1.5707, phi in -3.14159f64..3.14159) {
+        fn spherical_round_trip(theta in 0.0f64..FRAC_PI_2 * 0.9999, phi in -PI * 0.99999..PI * 0.99999) {
             let d = Direction::from_spherical(theta, phi);
             let n = d.dot(&d);
             prop_assert!((n - 1.0).abs() < 4.0 * f64::EPSILON);
@@ -104,7 +105,7 @@ mod tests {
         }
 
         #[test]
-        fn parabolic_round_trip(theta in 0.0f64..1.5707, phi in -3.14159f64..3.14159) {
+        fn parabolic_round_trip(theta in 0.0f64..FRAC_PI_2 * 0.9999, phi in -PI * 0.99999..PI * 0.99999) {
             let d = Direction::from_spherical(theta, phi);
             let p = d.to_parabolic();
             prop_assert!(p[0] * p[0] + p[1] * p[1] <= 1.0 + 1e-12, "inside the unit disk");
