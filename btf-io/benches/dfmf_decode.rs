@@ -73,7 +73,7 @@ fn bench(c: &mut Criterion) {
 
     let mut group = c.benchmark_group("dfmf_decode");
     group.sample_size(10);
-    for crop in [32usize, 64] {
+    for crop in [16usize, 32] {
         let texels = crop * crop;
         let flops = 3 * 2 * n * K * texels;
         group.throughput(Throughput::Elements(flops as u64));

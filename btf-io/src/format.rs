@@ -12,7 +12,6 @@ use std::io::{BufReader, Cursor, Read, Seek};
 use std::path::{Path, PathBuf};
 
 use btf_color::{ColorModel, EPSILON, ModelChannel};
-use rayon::prelude::*;
 
 use crate::bdi::{self, BdiHeader};
 use crate::dfmf::{self, DfmfHeader};
@@ -434,8 +433,22 @@ impl Selection {
     }
 }
 
-/// Elements per parallel work item of the per-value passes.
-const PASS_CHUNK: usize = 1 << 14;
+/// Runs `f` on about equal parts of `data` on fresh scoped threads, one per rayon thread.
+///
+/// Not on the rayon pool: after a faer GEMM its workers run libm's `exp` about 15–100×
+/// slower (measured on this machine's AVX-512 Xeon: 70 M `exp` in 30 s instead of 0.4 s;
+/// plain arithmetic is unaffected), consistent with upper vector-register state left dirty
+/// by the AVX-512 kernels, which penalises the SSE code in libm. New threads start clean.
+fn per_part<T: Send>(data: &mut [T], f: impl Fn(&mut [T]) + Sync) {
+    let parts = rayon::current_num_threads().max(1);
+    let len = data.len().div_ceil(parts).max(1);
+    std::thread::scope(|scope| {
+        for part in data.chunks_mut(len) {
+            let f = &f;
+            scope.spawn(move || f(part));
+        }
+    });
+}
 
 fn apply_color_model(btf: &mut Btf, model: &ColorModel) {
     match model {
@@ -445,24 +458,28 @@ fn apply_color_model(btf: &mut Btf, model: &ColorModel) {
             let plane = btf.texels() * btf.pairs();
             let (a, rest) = btf.data_mut().split_at_mut(plane);
             let (b, c) = rest.split_at_mut(plane);
-            a.par_chunks_mut(PASS_CHUNK)
-                .zip(b.par_chunks_mut(PASS_CHUNK))
-                .zip(c.par_chunks_mut(PASS_CHUNK))
-                .for_each(|((a, b), c)| {
-                    let mut out = [0f32; 3];
-                    for ((x, y), z) in a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut()) {
-                        model.decode(&[*x, *y, *z], &mut out);
-                        (*x, *y, *z) = (out[0], out[1], out[2]);
-                    }
-                });
+            // One part per thread of the three planes, zipped.
+            let parts = rayon::current_num_threads().max(1);
+            let len = plane.div_ceil(parts).max(1);
+            std::thread::scope(|scope| {
+                for ((a, b), c) in a.chunks_mut(len).zip(b.chunks_mut(len)).zip(c.chunks_mut(len)) {
+                    scope.spawn(move || {
+                        let mut out = [0f32; 3];
+                        for ((x, y), z) in a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut()) {
+                            model.decode(&[*x, *y, *z], &mut out);
+                            (*x, *y, *z) = (out[0], out[1], out[2]);
+                        }
+                    });
+                }
+            });
         }
     }
 }
 
 /// `v ← exp(v) − ε` (FMF dynamic-range reduction, spec §6.3).
 fn restore_range(btf: &mut Btf) {
-    btf.data_mut().par_chunks_mut(PASS_CHUNK).for_each(|chunk| {
-        for v in chunk {
+    per_part(btf.data_mut(), |part| {
+        for v in part {
             *v = ((*v as f64).exp() - EPSILON) as f32;
         }
     });
@@ -483,11 +500,11 @@ fn divide_by_cosine(btf: &mut Btf, path: &Path) {
         })
         .collect();
     let n = btf.pairs();
-    btf.data_mut().par_chunks_mut(n).for_each(|abrdf| {
+    for abrdf in btf.data_mut().chunks_mut(n) {
         for (v, f) in abrdf.iter_mut().zip(&factor) {
             *v *= f;
         }
-    });
+    }
     btf.metadata.cosine = false;
 }
 
@@ -578,31 +595,5 @@ impl MaterialSource for FileSource {
 
     fn load(&self, index: usize) -> Result<Btf> {
         read(&self.paths[index], &self.options)
-    }
-}
-
-#[cfg(test)]
-mod timing_probe {
-    #[test]
-    fn probe() {
-        use std::time::Instant;
-        let dome = crate::Sampling::ubo_dome151();
-        let n = 1024;
-        let mut btf = crate::Btf::zeros(n, 1, crate::Btf::rgb_names(), dome.clone(), dome, &crate::Limits::default()).unwrap();
-        for (i, v) in btf.data_mut().iter_mut().enumerate() { *v = -3.0 + (i % 100) as f32 * 0.001; }
-        let len = btf.data().len();
-        let t = Instant::now();
-        super::apply_color_model(&mut btf, &btf_color::ColorModel::YlogUdivYVdivY);
-        let a = t.elapsed();
-        let t = Instant::now();
-        let mut s = 0.0f64;
-        for v in btf.data() { s += (*v as f64).exp(); }
-        let b = t.elapsed();
-        let t = Instant::now();
-        let plane = len / 3;
-        let d = btf.data_mut();
-        for i in 0..plane { let r = btf_color::decode_model11([d[i], d[plane + i], d[2*plane+i]]); d[i] = r[0]; d[plane+i] = r[1]; d[2*plane+i]=r[2]; }
-        let c = t.elapsed();
-        panic!("{len} values: apply {a:?}, exp loop {b:?} ({s}), serial decode_model11 {c:?}");
     }
 }
