@@ -333,27 +333,25 @@ pub fn smallest_eigenvalue(
         }
         x = next / nrm;
         let rq = x.dot(&apply(lambda, w, d, &x));
-        let done = (rq - sigma).abs() <= tol;
+        // RQI converges cubically: once a step moves σ by less than ~√ε·‖T‖, the new
+        // Rayleigh quotient is accurate to rounding (the certificate below checks it).
+        let done = (rq - sigma).abs() <= 1e-7 * scale;
         sigma = rq;
         if done {
             break;
         }
     }
-    // Certificate: nothing below σ − δ, something below σ + δ.
+    // Certificate: a Rayleigh quotient is never below λmin(T), so σ (computed to a few
+    // ε·‖T‖) is an upper bound; the count must be 0 just below it.
     let mut delta = tol;
-    for _ in 0..4 {
-        if sigma - delta < lo - margin || sigma + delta > hi + margin {
+    for _ in 0..3 {
+        if !(sigma - delta > lo - margin && sigma <= hi + margin) {
             break;
         }
         if evaluate(lambda, w, d, sigma - delta, false)?.count == 0 {
-            lo = lo.max(sigma - delta);
-            if evaluate(lambda, w, d, sigma + delta, false)?.count >= 1 {
-                return Ok(sigma);
-            }
-            hi = lo.max(hi);
-        } else {
-            hi = hi.min(sigma - delta);
+            return Ok(sigma);
         }
+        hi = hi.min(sigma - delta);
         delta *= 16.0;
     }
     log::debug!("smallest_eigenvalue: Rayleigh quotient iteration not certified, bracketing");
