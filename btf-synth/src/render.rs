@@ -681,11 +681,10 @@ impl Kernel<'_> {
                     if COAT {
                         let hn2 = hn * hn;
                         let qc = hn2 + (1.0 - hn2) * cai;
-                        let c = if hn > 0.0 {
-                            cdn / (qc * qc) * gc[l] * (0.04 + 0.96 * w)
-                        } else {
-                            0.0
-                        };
+                        // A select on one division vectorises; a branch around the whole
+                        // product did not.
+                        let dc = if hn > 0.0 { cdn / (qc * qc) } else { 0.0 };
+                        let c = dc * gc[l] * (0.04 + 0.96 * w);
                         vr += c;
                         vg += c;
                         vb += c;
