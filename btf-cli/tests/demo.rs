@@ -16,15 +16,28 @@ fn tiny_demo_writes_a_complete_report() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
     let result = run_demo(&out);
-    assert!(result.status.success(), "btf demo failed: {}", String::from_utf8_lossy(&result.stderr));
+    assert!(
+        result.status.success(),
+        "btf demo failed: {}",
+        String::from_utf8_lossy(&result.stderr)
+    );
     let stdout = String::from_utf8_lossy(&result.stdout);
-    assert!(stdout.contains("gravel") && stdout.contains("cloth"), "summary lists the classes:\n{stdout}");
+    assert!(
+        stdout.contains("gravel") && stdout.contains("cloth"),
+        "summary lists the classes:\n{stdout}"
+    );
 
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     for section in ["## Table 1", "## Table 2", "## Figures", "## Time and peak memory per stage"] {
         assert!(report.contains(section), "report.md lacks {section}");
     }
-    for file in ["table1.csv", "table2.csv", "figures/table2.png", "figures/table2.svg", "figures/gravel-figure4.png"] {
+    for file in [
+        "table1.csv",
+        "table2.csv",
+        "figures/table2.png",
+        "figures/table2.svg",
+        "figures/gravel-figure4.png",
+    ] {
         assert!(out.join(file).is_file(), "{file} missing");
     }
 
@@ -34,7 +47,9 @@ fn tiny_demo_writes_a_complete_report() {
     assert_eq!(classes.len(), 2);
     for class in classes {
         let name = class["class"].as_str().unwrap();
-        for (proj_key, list_key) in [("abrdf_proj", "abrdf_samplings"), ("abtf_proj", "abtf_samplings")] {
+        for (proj_key, list_key) in
+            [("abrdf_proj", "abrdf_samplings"), ("abtf_proj", "abtf_samplings")]
+        {
             let proj = class[proj_key][0].as_f64().unwrap();
             assert!(proj.is_finite() && proj > 0.0, "{name} {proj_key} = {proj}");
             let samplings = class[list_key].as_array().unwrap();
@@ -46,7 +61,11 @@ fn tiny_demo_writes_a_complete_report() {
                 // computed from a subset of b's rows can do better (ABRDF: a theorem per
                 // texel; ABTF: per patch, and the blend of the patches keeps the order in
                 // practice). The slack covers f32 rounding of two errors near 0.1.
-                assert!(rec >= proj - 1e-6, "{name} {list_key} {}: reconstruction {rec} below projection {proj}", s["strategy"]);
+                assert!(
+                    rec >= proj - 1e-6,
+                    "{name} {list_key} {}: reconstruction {rec} below projection {proj}",
+                    s["strategy"]
+                );
             }
         }
         assert!(!class["stages"].as_array().unwrap().is_empty());
@@ -56,6 +75,14 @@ fn tiny_demo_writes_a_complete_report() {
     let again = run_demo(&out);
     assert!(again.status.success());
     let report_again = std::fs::read_to_string(out.join("report.md")).unwrap();
-    let tables = |r: &str| r.split("## Time and peak memory").next().unwrap().split("## Table 1").nth(1).unwrap().to_string();
+    let tables = |r: &str| {
+        r.split("## Time and peak memory")
+            .next()
+            .unwrap()
+            .split("## Table 1")
+            .nth(1)
+            .unwrap()
+            .to_string()
+    };
     assert_eq!(tables(&report), tables(&report_again));
 }

@@ -120,7 +120,8 @@ impl ColorModel {
             ColorModel::YlogUlogVlog => {
                 let [l, u, v] = three(d);
                 // MATLAB's sign(0) is 0 (Rust's signum(0.0) is 1), so a zero code stays zero.
-                let unlog = |x: f64| if x == 0.0 { 0.0 } else { x.signum() * EPSILON * x.abs().exp() };
+                let unlog =
+                    |x: f64| if x == 0.0 { 0.0 } else { x.signum() * EPSILON * x.abs().exp() };
                 store(out, yuv_to_rgb([l.exp() - EPSILON, unlog(u), unlog(v)]));
             }
             ColorModel::YlogUdivYVdivY => {
@@ -186,7 +187,8 @@ mod tests {
     fn decoders_match_spec_formulas() {
         let mut out = [0.0f32; 3];
         ColorModel::Yuv.decode(&[0.5, 0.1, -0.2], &mut out);
-        let expect = [0.5 + 1.13983 * -0.2, 0.5 - 0.39465 * 0.1 - 0.58060 * -0.2, 0.5 + 2.03211 * 0.1];
+        let expect =
+            [0.5 + 1.13983 * -0.2, 0.5 - 0.39465 * 0.1 - 0.58060 * -0.2, 0.5 + 2.03211 * 0.1];
         for c in 0..3 {
             assert!((out[c] as f64 - expect[c]).abs() < 1e-6);
         }
@@ -196,9 +198,16 @@ mod tests {
         }
         ColorModel::SimpleLog.decode(&[0.0, 1.0, -2.0], &mut out);
         assert!((out[1] as f64 - (1f64.exp() - 1e-5)).abs() < 1e-6);
-        let pca = ColorModel::Pca { matrix: [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]], mean: [0.1, 0.2, 0.3] };
+        let pca = ColorModel::Pca {
+            matrix: [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]],
+            mean: [0.1, 0.2, 0.3],
+        };
         pca.decode(&[1.0, 1.0, 1.0], &mut out);
-        assert!((out[0] - 1.1).abs() < 1e-6 && (out[1] - 2.2).abs() < 1e-6 && (out[2] - 3.3).abs() < 1e-6);
+        assert!(
+            (out[0] - 1.1).abs() < 1e-6
+                && (out[1] - 2.2).abs() < 1e-6
+                && (out[2] - 3.3).abs() < 1e-6
+        );
         // Model 10: U = sign(d)·ε·exp(|d|).
         ColorModel::YlogUlogVlog.decode(&[0.0, 0.0, 0.0], &mut out);
         let y = 1.0 - 1e-5;

@@ -106,8 +106,17 @@ impl Btf {
         views: Sampling,
         limits: &Limits,
     ) -> Result<Self> {
-        let len = Self::checked_len(width, height, channels.len(), lights.len(), views.len(), limits)?;
-        Ok(Btf { width, height, channels, lights, views, data: vec![0.0; len], metadata: Metadata::default() })
+        let len =
+            Self::checked_len(width, height, channels.len(), lights.len(), views.len(), limits)?;
+        Ok(Btf {
+            width,
+            height,
+            channels,
+            lights,
+            views,
+            data: vec![0.0; len],
+            metadata: Metadata::default(),
+        })
     }
 
     /// A BTF from data already laid out as `[channel][texel][pair]`.
@@ -119,8 +128,14 @@ impl Btf {
         views: Sampling,
         data: Vec<f32>,
     ) -> Result<Self> {
-        let len =
-            Self::checked_len(width, height, channels.len(), lights.len(), views.len(), &Limits::unlimited())?;
+        let len = Self::checked_len(
+            width,
+            height,
+            channels.len(),
+            lights.len(),
+            views.len(),
+            &Limits::unlimited(),
+        )?;
         if data.len() != len {
             return Err(Error::Argument(format!(
                 "BTF data hold {} values, {}×{} texels × {} channels × {}×{} directions need {len}",
@@ -149,8 +164,15 @@ impl Btf {
                 "a BTF needs at least one texel, channel and direction (got {width}×{height} texels, {channels} channels, {lights}×{views} directions)"
             )));
         }
-        let count = width as u128 * height as u128 * channels as u128 * lights as u128 * views as u128;
-        limits.check(&format!("a {width}×{height} BTF with {channels} channels at {lights}×{views} directions"), count, 4)
+        let count =
+            width as u128 * height as u128 * channels as u128 * lights as u128 * views as u128;
+        limits.check(
+            &format!(
+                "a {width}×{height} BTF with {channels} channels at {lights}×{views} directions"
+            ),
+            count,
+            4,
+        )
     }
 
     /// The standard channel names `R`, `G`, `B`.
@@ -216,7 +238,10 @@ impl Btf {
 
     #[inline]
     fn abrdf_offset(&self, channel: usize, x: usize, y: usize) -> usize {
-        assert!(channel < self.channels.len() && x < self.width && y < self.height, "texel out of range");
+        assert!(
+            channel < self.channels.len() && x < self.width && y < self.height,
+            "texel out of range"
+        );
         (channel * self.texels() + y * self.width + x) * self.pairs()
     }
 
@@ -266,7 +291,10 @@ impl Btf {
     /// The texture of one channel at a (light, view) pair, as an `H×W` image (row 0 on top).
     #[track_caller]
     pub fn texture(&self, channel: usize, light: usize, view: usize) -> Array2<f32> {
-        assert!(light < self.lights.len() && view < self.views.len(), "direction index out of range");
+        assert!(
+            light < self.lights.len() && view < self.views.len(),
+            "direction index out of range"
+        );
         let r = self.pair_index(light, view);
         let m = self.channel_matrix(channel);
         Array2::from_shape_fn((self.height, self.width), |(y, x)| m[[r, y * self.width + x]])
@@ -284,7 +312,11 @@ impl Btf {
 
     /// A `w×h` crop starting at texel `(x, y)`; the samplings are kept.
     pub fn crop(&self, x: usize, y: usize, w: usize, h: usize) -> Result<Btf> {
-        if w == 0 || h == 0 || x.checked_add(w).is_none_or(|e| e > self.width) || y.checked_add(h).is_none_or(|e| e > self.height) {
+        if w == 0
+            || h == 0
+            || x.checked_add(w).is_none_or(|e| e > self.width)
+            || y.checked_add(h).is_none_or(|e| e > self.height)
+        {
             return Err(Error::Argument(format!(
                 "crop {x},{y},{w},{h} lies outside the {}×{} texture",
                 self.width, self.height
@@ -299,7 +331,14 @@ impl Btf {
                 }
             }
         }
-        let mut out = Btf::from_data(w, h, self.channels.clone(), self.lights.clone(), self.views.clone(), data)?;
+        let mut out = Btf::from_data(
+            w,
+            h,
+            self.channels.clone(),
+            self.lights.clone(),
+            self.views.clone(),
+            data,
+        )?;
         out.metadata = self.metadata.clone();
         Ok(out)
     }
@@ -384,8 +423,11 @@ mod tests {
     #[test]
     fn limits_refuse_before_allocating() {
         let dome = Sampling::ubo_dome151();
-        let err = Btf::zeros(512, 512, Btf::rgb_names(), dome.clone(), dome, &Limits::default()).unwrap_err();
-        assert!(matches!(err, Error::TooLarge { needed, .. } if needed == 512 * 512 * 3 * 151 * 151 * 4));
+        let err = Btf::zeros(512, 512, Btf::rgb_names(), dome.clone(), dome, &Limits::default())
+            .unwrap_err();
+        assert!(
+            matches!(err, Error::TooLarge { needed, .. } if needed == 512 * 512 * 3 * 151 * 151 * 4)
+        );
     }
 
     #[test]

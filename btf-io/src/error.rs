@@ -32,7 +32,9 @@ pub enum Error {
         what: String,
     },
     /// The data would need more memory than the configured [`crate::Limits`] allow.
-    #[error("{context}: needs {needed} bytes, more than the limit of {limit} bytes (raise it with Limits::max_bytes)")]
+    #[error(
+        "{context}: needs {needed} bytes, more than the limit of {limit} bytes (raise it with Limits::max_bytes)"
+    )]
     TooLarge {
         /// What was about to be allocated (file name or description).
         context: String,

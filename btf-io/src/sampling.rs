@@ -26,8 +26,14 @@ const DOME151_RINGS: [(f64, usize, f64); 10] = [
 ];
 
 /// Rings of the UBO2003 81-direction set (spec §9, from the literature).
-const UBO81_RINGS: [(f64, usize, f64); 6] =
-    [(0.0, 1, 0.0), (15.0, 6, 0.0), (30.0, 12, 0.0), (45.0, 18, 0.0), (60.0, 20, 0.0), (75.0, 24, 0.0)];
+const UBO81_RINGS: [(f64, usize, f64); 6] = [
+    (0.0, 1, 0.0),
+    (15.0, 6, 0.0),
+    (30.0, 12, 0.0),
+    (45.0, 18, 0.0),
+    (60.0, 20, 0.0),
+    (75.0, 24, 0.0),
+];
 
 impl Sampling {
     /// A sampling from explicit directions.
@@ -68,7 +74,11 @@ impl Sampling {
         for r in 1..=rings {
             let theta = max_theta * r as f64 / rings as f64;
             let count = ((outer as f64 * theta.sin() / max_theta.sin()).round() as usize).max(3);
-            spec.push((theta.to_degrees(), count, if r % 2 == 1 { 0.0 } else { 180.0 / count as f64 }));
+            spec.push((
+                theta.to_degrees(),
+                count,
+                if r % 2 == 1 { 0.0 } else { 180.0 / count as f64 },
+            ));
         }
         Self::from_rings(&format!("hemi{rings}x{outer}"), &spec)
     }
@@ -121,11 +131,8 @@ impl Sampling {
     /// The index of the direction closest to `d` and the angle to it in radians.
     /// `None` for an empty sampling.
     pub fn nearest(&self, d: &Direction) -> Option<(usize, f64)> {
-        let (i, best) = self
-            .directions
-            .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.dot(d).total_cmp(&b.1.dot(d)))?;
+        let (i, best) =
+            self.directions.iter().enumerate().max_by(|a, b| a.1.dot(d).total_cmp(&b.1.dot(d)))?;
         Some((i, best.angle_to(d)))
     }
 
@@ -145,7 +152,8 @@ mod tests {
         let dome = Sampling::ubo_dome151();
         assert_eq!(dome.len(), 151);
         // Ring starts of spec §10.
-        for (first, theta) in [(0, 0.0), (1, 11.0), (7, 23.5), (19, 30.0), (43, 45.0), (127, 75.0)] {
+        for (first, theta) in [(0, 0.0), (1, 11.0), (7, 23.5), (19, 30.0), (43, 45.0), (127, 75.0)]
+        {
             assert!((dome.direction(first).degrees()[0] - theta).abs() < 1e-9);
         }
         // Ring 1 azimuths 15, 75, 135, −165, −105, −45.

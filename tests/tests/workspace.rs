@@ -20,30 +20,53 @@ fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
         (
             "btf-experiment",
             &[
-                "btf-color", "btf-io", "btf-synth", "btf-model", "btf-sampling", "btf-recon",
+                "btf-color",
+                "btf-io",
+                "btf-synth",
+                "btf-model",
+                "btf-sampling",
+                "btf-recon",
                 "btf-render",
             ][..],
         ),
         (
             "btf-cli",
             &[
-                "btf-color", "btf-linalg", "btf-io", "btf-synth", "btf-model", "btf-sampling",
-                "btf-recon", "btf-render", "btf-experiment",
+                "btf-color",
+                "btf-linalg",
+                "btf-io",
+                "btf-synth",
+                "btf-model",
+                "btf-sampling",
+                "btf-recon",
+                "btf-render",
+                "btf-experiment",
             ][..],
         ),
         ("xtask", &[][..]),
         (
             "tests",
             &[
-                "btf-color", "btf-linalg", "btf-io", "btf-synth", "btf-model", "btf-sampling",
-                "btf-recon", "btf-render", "btf-experiment", "btf-cli",
+                "btf-color",
+                "btf-linalg",
+                "btf-io",
+                "btf-synth",
+                "btf-model",
+                "btf-sampling",
+                "btf-recon",
+                "btf-render",
+                "btf-experiment",
+                "btf-cli",
             ][..],
         ),
     ])
 }
 
 fn workspace_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ sits in the root").to_path_buf()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ sits in the root")
+        .to_path_buf()
 }
 
 fn metadata() -> serde_json::Value {
@@ -53,7 +76,11 @@ fn metadata() -> serde_json::Value {
         .current_dir(workspace_root())
         .output()
         .expect("cargo metadata runs");
-    assert!(out.status.success(), "cargo metadata failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "cargo metadata failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_slice(&out.stdout).expect("cargo metadata prints JSON")
 }
 
@@ -101,8 +128,17 @@ fn every_crate_inherits_workspace_settings() {
         let manifest = PathBuf::from(package["manifest_path"].as_str().unwrap());
         let text = std::fs::read_to_string(&manifest).unwrap();
         let rel = manifest.strip_prefix(&root).unwrap_or(&manifest).display().to_string();
-        assert!(text.contains("[lints]") && text.contains("workspace = true"), "{rel}: must inherit [workspace.lints]");
-        assert!(text.contains("version.workspace = true"), "{rel}: must inherit the workspace version");
-        assert!(text.contains("edition.workspace = true"), "{rel}: must inherit the workspace edition");
+        assert!(
+            text.contains("[lints]") && text.contains("workspace = true"),
+            "{rel}: must inherit [workspace.lints]"
+        );
+        assert!(
+            text.contains("version.workspace = true"),
+            "{rel}: must inherit the workspace version"
+        );
+        assert!(
+            text.contains("edition.workspace = true"),
+            "{rel}: must inherit the workspace edition"
+        );
     }
 }
