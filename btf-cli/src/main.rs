@@ -45,6 +45,12 @@ struct Cli {
 /// The verbs.
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Run the paper's experiment on the built-in database and write a report.
+    Demo(commands::demo::Args),
+    /// Generate materials of the built-in procedural database as BTF files.
+    Synth(commands::synth::Args),
+    /// Write a contact sheet: the texture at a grid of (light, view) pairs, labelled.
+    Sheet(commands::sheet::Args),
     /// Show what a BTF file's header says: format, size, channels, samplings, components.
     Info(commands::info::Args),
     /// Convert between BTF formats, optionally cropping and truncating components.
@@ -55,22 +61,26 @@ enum Command {
     Abrdf(commands::abrdf::Args),
     /// Render the material on a plane, sphere, cylinder or draped cloth.
     Render(commands::render::Args),
-    /// Run the paper's experiment on the built-in database and write a report.
-    Demo(commands::demo::Args),
     /// Fit a cluster model (ABRDF or ABTF) on the built-in database or on files.
     Fit(commands::fit::Args),
+    /// Fit one material of a sharded fit into --checkpoints (`btf fit --material I`).
+    FitMaterial(commands::fit::Args),
+    /// Merge model files (e.g. cluster ABRDF models into a global one) or checkpoints.
+    Merge(commands::merge::Args),
     /// Show what a model file holds: kind, sizes, samplings, training materials.
     ModelInfo(commands::model_info::Args),
+    /// Relative projection error of a material in a model: the bound on reconstruction.
+    Project(commands::project::Args),
+    /// Choose which (light, view) pairs to measure for a model: Algorithm 1, pmap7, …
+    Sample(commands::sample::Args),
+    /// Draw a sample set's light and view directions on the parabolic disk.
+    PlotSamples(commands::plot_samples::Args),
     /// Simulate a sparse measurement of a full BTF: EXR images at a sample set's pairs.
     Measure(commands::measure::Args),
     /// Reconstruct a full BTF from sparse measurements with a cluster model.
     Reconstruct(commands::reconstruct::Args),
     /// Simulate, reconstruct and report projection and reconstruction errors.
     Eval(commands::eval::Args),
-    /// Choose which (light, view) pairs to measure for a model: Algorithm 1, pmap7, …
-    Sample(commands::sample::Args),
-    /// Draw a sample set's light and view directions on the parabolic disk.
-    PlotSamples(commands::plot_samples::Args),
 }
 
 fn main() -> ExitCode {
@@ -99,10 +109,15 @@ fn main() -> ExitCode {
         Command::Render(args) => commands::render::run(args),
         Command::Demo(args) => commands::demo::run(args),
         Command::Fit(args) => commands::fit::run(args),
+        Command::FitMaterial(args) => commands::fit::run_material(args),
+        Command::Merge(args) => commands::merge::run(args),
+        Command::Project(args) => commands::project::run(args),
         Command::ModelInfo(args) => commands::model_info::run(args),
         Command::Measure(args) => commands::measure::run(args),
         Command::Reconstruct(args) => commands::reconstruct::run(args),
         Command::Eval(args) => commands::eval::run(args),
+        Command::Synth(args) => commands::synth::run(args),
+        Command::Sheet(args) => commands::sheet::run(args),
         Command::Sample(args) => commands::sample::run(args),
         Command::PlotSamples(args) => commands::plot_samples::run(args),
     };

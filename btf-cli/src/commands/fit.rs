@@ -185,6 +185,15 @@ fn params(args: &Args) -> anyhow::Result<ClusterFitParams> {
     Ok(params)
 }
 
+/// Runs `btf fit-material`: `btf fit` for one material of the selection into
+/// `--checkpoints` (one job of a sharded fit).
+pub fn run_material(args: Args) -> anyhow::Result<()> {
+    if args.material.is_none() || args.checkpoints.is_none() {
+        bail!("fit-material needs --material I and --checkpoints DIR (one job of a sharded fit)");
+    }
+    run(args)
+}
+
 /// Runs `btf fit`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(n) = args.jobs {
@@ -233,7 +242,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
 }
 
-fn save(model: &btf_model::ClusterModel, output: &Path) -> anyhow::Result<()> {
+/// Writes a model file and prints a one-line description of it.
+pub fn save(model: &btf_model::ClusterModel, output: &Path) -> anyhow::Result<()> {
     model.save(output).with_context(|| format!("writing {}", output.display()))?;
     let info = model.info();
     super::emit(&format!(

@@ -9,11 +9,15 @@ pub mod eval;
 pub mod fit;
 pub mod info;
 pub mod measure;
+pub mod merge;
 pub mod model_info;
 pub mod plot_samples;
+pub mod project;
 pub mod reconstruct;
 pub mod render;
 pub mod sample;
+pub mod sheet;
+pub mod synth;
 pub mod texture;
 
 use std::io::Write;
