@@ -86,3 +86,47 @@ fn tiny_demo_writes_a_complete_report() {
     };
     assert_eq!(tables(&report), tables(&report_again));
 }
+
+/// `--sweeps`: the sample and basis sweeps are in the report, the CSV and the plots, every
+/// point is bounded below by its projection error, and more samples help.
+#[test]
+fn tiny_demo_sweeps() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    let result = Command::new(env!("CARGO_BIN_EXE_btf"))
+        .args(["demo", "--preset", "tiny", "--classes", "gravel", "--no-renderings", "--sweeps"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("btf runs");
+    assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("## Sweeps") && report.contains("Samples, ABTF:"), "{report}");
+    for file in ["sweeps.csv", "figures/sweep-samples-abtf.png", "figures/sweep-basis-abrdf.svg"] {
+        assert!(out.join(file).is_file(), "{file} missing");
+    }
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let class = &results["classes"][0];
+    for (model, proj_key) in [("abrdf", "abrdf_proj"), ("abtf", "abtf_proj")] {
+        let proj = class[proj_key][0].as_f64().unwrap();
+        let points: Vec<(u64, f64)> = class["sweep_samples"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|p| p["model"] == model)
+            .map(|p| (p["pairs"].as_u64().unwrap(), p["log_y"].as_f64().expect("full rank")))
+            .collect();
+        assert!(points.len() >= 4, "{model}: {points:?}");
+        // As in the test above: no subset of rows beats the projection (f32 slack).
+        assert!(points.iter().all(|&(_, e)| e >= proj - 1e-6), "{model}: {points:?} vs {proj}");
+        // At k/p² pairs MU is square and badly conditioned; at the most pairs it is tall and
+        // well conditioned: the error must drop.
+        let (first, last) = (points.first().unwrap(), points.last().unwrap());
+        assert!(first.0 < last.0 && last.1 < first.1, "{model}: {points:?}");
+    }
+    let basis = class["sweep_basis"].as_array().unwrap();
+    assert!(
+        basis.iter().any(|p| p["model"] == "abtf") && basis.iter().any(|p| p["model"] == "abrdf")
+    );
+}

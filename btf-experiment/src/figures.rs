@@ -288,3 +288,208 @@ pub fn plot_errors(
 fn xml_escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
+
+/// Line colours of [`plot_lines`], one per class of the built-in database.
+const LINE_COLOURS: [[u8; 3]; 9] = [
+    [31, 119, 180],
+    [255, 127, 14],
+    [44, 160, 44],
+    [214, 39, 40],
+    [148, 103, 189],
+    [140, 86, 75],
+    [227, 119, 194],
+    [90, 90, 90],
+    [188, 189, 34],
+];
+
+/// A line plot of `series` (`(name, points (x, y))`) with a logarithmic x axis (x > 0) and a
+/// linear y axis from 0, as SVG (with labels) and PNG (same layout, 5×7 pixel font). Used for
+/// the sweeps: reconstruction error against the number of samples and the basis size.
+pub fn plot_lines(
+    svg_path: &Path,
+    png_path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> Result<()> {
+    let (w, h, left, right, bottom, top) = (900.0, 460.0, 70.0, 150.0, 60.0, 40.0);
+    let points = || series.iter().flat_map(|(_, p)| p.iter().copied());
+    let finite = |&(x, y): &(f64, f64)| x > 0.0 && x.is_finite() && y.is_finite();
+    let (x_min, x_max) = points()
+        .filter(finite)
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), (x, _)| (lo.min(x), hi.max(x)));
+    let (x_min, x_max) =
+        if x_min.is_finite() && x_max > x_min { (x_min.ln(), x_max.ln()) } else { (0.0, 1.0) };
+    let y_max = points().filter(finite).fold(1e-9f64, |m, (_, y)| m.max(y)) * 1.1;
+    let x_of = |x: f64| left + (x.ln() - x_min) / (x_max - x_min) * (w - left - right);
+    let y_of = |y: f64| h - bottom - (y.min(y_max) / y_max) * (h - bottom - top);
+
+    let mut svg = String::new();
+    let _ = writeln!(
+        svg,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">"#
+    );
+    let _ = writeln!(
+        svg,
+        r#"<rect width="100%" height="100%" fill="white"/><text x="{left}" y="22" font-size="15">{}</text>"#,
+        xml_escape(title)
+    );
+    let mut png = RgbImage::from_pixel(w as u32, h as u32, Rgb([255, 255, 255]));
+    let grey = [220, 220, 220];
+    for t in 0..=4 {
+        let v = y_max * t as f64 / 4.0;
+        let y = y_of(v);
+        let _ = writeln!(
+            svg,
+            r##"<line x1="{left}" x2="{}" y1="{y:.1}" y2="{y:.1}" stroke="#ddd"/><text x="5" y="{:.1}">{v:.1}</text>"##,
+            w - right,
+            y + 4.0
+        );
+        line(&mut png, left, y, w - right, y, grey);
+        btf_synth::sheet::draw_text(&mut png, 5, y as usize - 3, 1, &format!("{v:.1}"), [0, 0, 0]);
+    }
+    // x ticks at the distinct x values of the first series (the sweep's own points).
+    let mut ticks: Vec<f64> = points().filter(finite).map(|(x, _)| x).collect();
+    ticks.sort_by(f64::total_cmp);
+    ticks.dedup();
+    let mut last_label = f64::NEG_INFINITY;
+    for &x in &ticks {
+        let px = x_of(x);
+        let _ = writeln!(
+            svg,
+            r##"<line x1="{px:.1}" x2="{px:.1}" y1="{top}" y2="{}" stroke="#eee"/>"##,
+            h - bottom
+        );
+        line(&mut png, px, top, px, h - bottom, [238, 238, 238]);
+        if px - last_label >= 36.0 {
+            let _ = writeln!(
+                svg,
+                r#"<text x="{px:.1}" y="{}" text-anchor="middle">{x}</text>"#,
+                h - bottom + 16.0
+            );
+            let label = format!("{x}");
+            let lx = (px - 3.0 * label.len() as f64).max(0.0) as usize;
+            btf_synth::sheet::draw_text(
+                &mut png,
+                lx,
+                (h - bottom + 8.0) as usize,
+                1,
+                &label,
+                [0, 0, 0],
+            );
+            last_label = px;
+        }
+    }
+    let _ = writeln!(
+        svg,
+        r#"<line x1="{left}" y1="{0}" x2="{1}" y2="{0}" stroke="black"/><text x="{2}" y="{3}" text-anchor="middle">{4}</text><text x="14" y="{5}" transform="rotate(-90 14 {5})" text-anchor="middle">{6}</text>"#,
+        h - bottom,
+        w - right,
+        (left + w - right) / 2.0,
+        h - 20.0,
+        xml_escape(x_label),
+        (top + h - bottom) / 2.0,
+        xml_escape(y_label)
+    );
+    line(&mut png, left, h - bottom, w - right, h - bottom, [0, 0, 0]);
+    let label = x_label.to_ascii_uppercase();
+    btf_synth::sheet::draw_text(
+        &mut png,
+        ((left + w - right) / 2.0 - 3.0 * label.len() as f64) as usize,
+        (h - 28.0) as usize,
+        1,
+        &label,
+        [0, 0, 0],
+    );
+    btf_synth::sheet::draw_text(
+        &mut png,
+        left as usize,
+        12,
+        2,
+        &title.to_ascii_uppercase(),
+        [0, 0, 0],
+    );
+    btf_synth::sheet::draw_text(
+        &mut png,
+        5,
+        (top - 12.0) as usize,
+        1,
+        &y_label.to_ascii_uppercase(),
+        [0, 0, 0],
+    );
+
+    for (s, (name, pts)) in series.iter().enumerate() {
+        let col = LINE_COLOURS[s % LINE_COLOURS.len()];
+        let mut pts: Vec<(f64, f64)> = pts.iter().copied().filter(finite).collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let path: Vec<String> =
+            pts.iter().map(|&(x, y)| format!("{:.1},{:.1}", x_of(x), y_of(y))).collect();
+        let _ = writeln!(
+            svg,
+            r#"<polyline fill="none" stroke="rgb({},{},{})" stroke-width="2" points="{}"/>"#,
+            col[0],
+            col[1],
+            col[2],
+            path.join(" ")
+        );
+        for pair in pts.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            line(&mut png, x_of(a.0), y_of(a.1), x_of(b.0), y_of(b.1), col);
+        }
+        for &(x, y) in &pts {
+            disc(&mut png, x_of(x), y_of(y), 3.0, col);
+            let _ = writeln!(
+                svg,
+                r#"<circle cx="{:.1}" cy="{:.1}" r="3" fill="rgb({},{},{})"/>"#,
+                x_of(x),
+                y_of(y),
+                col[0],
+                col[1],
+                col[2]
+            );
+        }
+        let ly = top + 8.0 + 18.0 * s as f64;
+        let lx = w - right + 12.0;
+        let _ = writeln!(
+            svg,
+            r#"<rect x="{lx}" y="{:.1}" width="12" height="12" fill="rgb({},{},{})"/><text x="{}" y="{:.1}">{}</text>"#,
+            ly - 10.0,
+            col[0],
+            col[1],
+            col[2],
+            lx + 16.0,
+            ly,
+            xml_escape(name)
+        );
+        for py in (ly - 9.0) as u32..(ly + 1.0) as u32 {
+            for px in lx as u32..lx as u32 + 10 {
+                png.put_pixel(px, py, Rgb(col));
+            }
+        }
+        btf_synth::sheet::draw_text(
+            &mut png,
+            lx as usize + 16,
+            (ly - 8.0) as usize,
+            1,
+            &name.to_ascii_uppercase(),
+            [0, 0, 0],
+        );
+    }
+    svg.push_str("</svg>\n");
+    btf_io::write_atomic(svg_path, svg.as_bytes())?;
+    save_png(png_path, &png)
+        .map_err(|e| Error::Figure { path: png_path.display().to_string(), what: e.to_string() })
+}
+
+/// A line of pixels from (x0, y0) to (x1, y1), clipped to the image.
+fn line(img: &mut RgbImage, x0: f64, y0: f64, x1: f64, y1: f64, colour: [u8; 3]) {
+    let steps = ((x1 - x0).abs().max((y1 - y0).abs()).ceil() as usize).max(1);
+    for i in 0..=steps {
+        let t = i as f64 / steps as f64;
+        let (x, y) = (x0 + t * (x1 - x0), y0 + t * (y1 - y0));
+        if x >= 0.0 && y >= 0.0 && (x as u32) < img.width() && (y as u32) < img.height() {
+            img.put_pixel(x as u32, y as u32, Rgb(colour));
+        }
+    }
+}

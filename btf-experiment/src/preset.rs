@@ -44,6 +44,13 @@ pub struct Preset {
     pub alg1_steps: usize,
     /// Edge of the rendered figure-4 images in pixels (0: no renderings).
     pub render_size: usize,
+    /// Also run the sweeps: reconstruction error against the number of samples (Algorithm 1
+    /// at budgets from `k/p²` to twice the parabolic map's) and against the basis size (the
+    /// Table 1 sizes, at the optimised set of Table 2). Off in the named presets; `cargo
+    /// xtask paper` turns it on.
+    pub sweeps: bool,
+    /// Number of budgets of the sample sweep (spaced geometrically).
+    pub sweep_points: usize,
 }
 
 impl Preset {
@@ -82,6 +89,8 @@ impl Preset {
             pmap_grid: 5,
             alg1_steps: 300,
             render_size: 160,
+            sweeps: false,
+            sweep_points: 6,
         };
         Ok(match name {
             "tiny" => Preset {

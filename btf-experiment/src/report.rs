@@ -197,7 +197,11 @@ impl ExperimentReport {
         if let Some(c) = self.classes.first() {
             let _ = writeln!(s, "![figure 4, {}](figures/{}-figure4.png)\n", c.class, c.class);
         }
-        s.push_str("![Table 2](figures/table2.png)\n\n## Time and peak memory per stage\n\n| stage | seconds | peak MiB |\n|---|---|---|\n");
+        s.push_str("![Table 2](figures/table2.png)\n\n");
+        s.push_str(&self.sweeps_markdown());
+        s.push_str(
+            "## Time and peak memory per stage\n\n| stage | seconds | peak MiB |\n|---|---|---|\n",
+        );
         for st in self.stages() {
             let _ = writeln!(
                 s,
@@ -206,6 +210,94 @@ impl ExperimentReport {
                 st.seconds,
                 st.peak_mib.map_or("–".into(), |m| format!("{m:.0}"))
             );
+        }
+        s
+    }
+
+    fn has_sweeps(&self) -> bool {
+        self.classes.iter().any(|c| !c.sweep_samples.is_empty() || !c.sweep_basis.is_empty())
+    }
+
+    /// The sweeps as markdown tables (log Y reconstruction error, %), empty without sweeps.
+    pub fn sweeps_markdown(&self) -> String {
+        let mut s = String::new();
+        if !self.has_sweeps() {
+            return s;
+        }
+        s.push_str("## Sweeps\n\nAlgorithm 1 sample sets at budgets from `k/p²` (the fewest pairs a plain pseudo-inverse can use) to twice the parabolic map's; and the Table 1 basis sizes at the optimised sample set of Table 2. Log Y reconstruction error, %; `–` where `MU` was rank-deficient.\n\n");
+        for (title, pick) in [
+            (
+                "Samples",
+                (|c: &ClassResult| &c.sweep_samples) as fn(&ClassResult) -> &Vec<crate::SweepPoint>,
+            ),
+            ("Basis size", |c: &ClassResult| &c.sweep_basis),
+        ] {
+            for model in ["abrdf", "abtf"] {
+                let points: Vec<(usize, usize)> = {
+                    let mut v: Vec<(usize, usize)> = self
+                        .classes
+                        .iter()
+                        .flat_map(|c| {
+                            pick(c).iter().filter(|p| p.model == model).map(|p| (p.pairs, p.k))
+                        })
+                        .collect();
+                    v.sort_unstable();
+                    v.dedup();
+                    v
+                };
+                let by_samples = title == "Samples";
+                let mut columns: Vec<usize> =
+                    points.iter().map(|&(pairs, k)| if by_samples { pairs } else { k }).collect();
+                columns.sort_unstable();
+                columns.dedup();
+                if columns.is_empty() {
+                    continue;
+                }
+                let _ = writeln!(
+                    s,
+                    "{title}, {}:\n\n| class |{}\n|---|{}",
+                    model.to_uppercase(),
+                    columns.iter().map(|c| format!(" {c} |")).collect::<String>(),
+                    "---|".repeat(columns.len())
+                );
+                for c in &self.classes {
+                    let _ = write!(s, "| {} |", c.class);
+                    for &col in &columns {
+                        let cell = pick(c)
+                            .iter()
+                            .find(|p| {
+                                p.model == model && (if by_samples { p.pairs } else { p.k }) == col
+                            })
+                            .map_or(String::new(), |p| p.log_y.map_or("–".into(), pct));
+                        let _ = write!(s, " {cell} |");
+                    }
+                    s.push('\n');
+                }
+                s.push('\n');
+            }
+        }
+        s.push_str("![samples sweep, ABTF](figures/sweep-samples-abtf.png)\n![basis sweep, ABTF](figures/sweep-basis-abtf.png)\n\n");
+        s
+    }
+
+    fn csv_sweeps(&self) -> String {
+        let mut s = String::from("class,sweep,model,k,pairs,strategy,kappa,log_y\n");
+        for c in &self.classes {
+            for (sweep, list) in [("samples", &c.sweep_samples), ("basis", &c.sweep_basis)] {
+                for p in list {
+                    let _ = writeln!(
+                        s,
+                        "{},{sweep},{},{},{},{},{},{}",
+                        c.class,
+                        p.model,
+                        p.k,
+                        p.pairs,
+                        p.strategy,
+                        p.kappa,
+                        p.log_y.map_or(String::new(), |e| e.to_string())
+                    );
+                }
+            }
         }
         s
     }
@@ -300,6 +392,41 @@ pub fn write_report(dir: &Path, report: &ExperimentReport) -> Result<()> {
         &classes,
         &series,
     )?;
+    if report.has_sweeps() {
+        for (sweep, x_label) in
+            [("samples", "direction pairs measured"), ("basis", "basis vectors k")]
+        {
+            for model in ["abrdf", "abtf"] {
+                let series: Vec<(String, Vec<(f64, f64)>)> = report
+                    .classes
+                    .iter()
+                    .map(|c| {
+                        let list =
+                            if sweep == "samples" { &c.sweep_samples } else { &c.sweep_basis };
+                        let points = list
+                            .iter()
+                            .filter(|p| p.model == model)
+                            .filter_map(|p| {
+                                let x = if sweep == "samples" { p.pairs } else { p.k };
+                                p.log_y.map(|e| (x as f64, 100.0 * e))
+                            })
+                            .collect();
+                        (c.class.clone(), points)
+                    })
+                    .collect();
+                let name = format!("sweep-{sweep}-{model}");
+                figures::plot_lines(
+                    &figures_dir.join(format!("{name}.svg")),
+                    &figures_dir.join(format!("{name}.png")),
+                    &format!("{} reconstruction error vs {x_label}", model.to_uppercase()),
+                    x_label,
+                    "log Y error (percent)",
+                    &series,
+                )?;
+            }
+        }
+        btf_io::write_atomic(&dir.join("sweeps.csv"), report.csv_sweeps().as_bytes())?;
+    }
     btf_io::write_atomic(&dir.join("table1.csv"), report.csv_table1().as_bytes())?;
     btf_io::write_atomic(&dir.join("table2.csv"), report.csv_table2().as_bytes())?;
     let json =

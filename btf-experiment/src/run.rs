@@ -9,7 +9,7 @@ use btf_model::{
     fit_cluster,
 };
 use btf_recon::{ChannelModels, ReconParams, channel_errors, evaluate, project_model11};
-use btf_sampling::{Budget, SampleSet, StrategyParams, strategy_by_name};
+use btf_sampling::{Budget, PairRows, SampleSet, StrategyParams, strategy_by_name};
 use btf_synth::{Class, ClassSource, MaterialSpec, SynthOptions};
 use serde::{Deserialize, Serialize};
 
@@ -74,6 +74,24 @@ pub struct SamplingResult {
     pub set: Option<SampleSet>,
 }
 
+/// One point of a sweep: a reconstruction of the held-out material.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepPoint {
+    /// `abrdf` or `abtf`.
+    pub model: String,
+    /// Basis vectors used (log Y).
+    pub k: usize,
+    /// Direction pairs measured.
+    pub pairs: usize,
+    /// Strategy of the sample set.
+    pub strategy: String,
+    /// κ of the sample set for the log Y basis used.
+    pub kappa: f64,
+    /// Relative log Y reconstruction error; `None` if the reconstruction was refused (a
+    /// rank-deficient `MU`).
+    pub log_y: Option<f64>,
+}
+
 /// Everything measured for one class.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ClassResult {
@@ -96,8 +114,52 @@ pub struct ClassResult {
     pub abtf_samplings: Vec<SamplingResult>,
     /// ABRDF and ABTF basis sizes actually used in Table 2 (clamped by the data).
     pub table2_k: [usize; 2],
+    /// Sweep of the number of samples (empty unless [`Preset::sweeps`]).
+    #[serde(default)]
+    pub sweep_samples: Vec<SweepPoint>,
+    /// Sweep of the basis size (empty unless [`Preset::sweeps`]).
+    #[serde(default)]
+    pub sweep_basis: Vec<SweepPoint>,
     /// Stages of this class.
     pub stages: Vec<StageStat>,
+}
+
+/// About `count` budgets from `lo` to `hi`, spaced geometrically, distinct, both ends in.
+pub fn sweep_budgets(lo: usize, hi: usize, count: usize) -> Vec<usize> {
+    if lo == 0 || hi < lo {
+        return Vec::new();
+    }
+    let n = count.max(2) - 1;
+    let ratio = (hi as f64 / lo as f64).powf(1.0 / n as f64);
+    let mut out: Vec<usize> =
+        (0..=n).map(|i| ((lo as f64) * ratio.powi(i as i32)).round() as usize).collect();
+    out[0] = lo;
+    out[n] = hi;
+    out.dedup();
+    out
+}
+
+/// A reconstruction for a sweep; a refused one (rank-deficient `MU`) is recorded as `None`.
+fn sweep_point(
+    label: &str,
+    models: &[ChannelModel; 3],
+    test: &Btf,
+    set: SampleSet,
+    progress: &dyn Progress,
+) -> Result<SweepPoint> {
+    let (k, pairs, strategy) = (models[0].components(), set.pairs.len(), set.strategy.clone());
+    let n_lights = models[0].lights().len();
+    let rows: Vec<usize> = set.pairs.iter().map(|&(l, v)| v * n_lights + l).collect();
+    let kappa = PairRows::new(&models[0]).kappa_svd(&rows).unwrap_or(f64::INFINITY);
+    let log_y = match reconstruct(models, test, set, progress) {
+        Ok(rec) => Some(rec.result.reconstruction_error[0]),
+        Err(Error::Recon(e)) => {
+            log::warn!("sweep {label} k={k} pairs={pairs}: {e}");
+            None
+        }
+        Err(e) => return Err(e),
+    };
+    Ok(SweepPoint { model: label.into(), k, pairs, strategy, kappa, log_y })
 }
 
 fn fit(
@@ -280,6 +342,37 @@ pub fn run_class(
     let abrdf_samplings = run_model("abrdf", &abrdf2)?;
     let abtf_samplings = run_model("abtf", &abtf2)?;
 
+    let (mut sweep_samples, mut sweep_basis) = (Vec::new(), Vec::new());
+    if preset.sweeps {
+        let pmap_pairs = abtf_samplings.first().map_or(0, |r| r.pairs);
+        clock.stage(format!("{id}/sweeps"), || -> Result<()> {
+            for (label, models, full, sizes, done) in [
+                ("abrdf", &abrdf2, &abrdf, &preset.abrdf_table1, &abrdf_samplings),
+                ("abtf", &abtf2, &abtf, &preset.abtf_table1, &abtf_samplings),
+            ] {
+                let log_y: &dyn LinearModel = &models[0];
+                let least = log_y.components().div_ceil(log_y.kind().texels_per_column());
+                let most = (2 * pmap_pairs).min(log_y.pairs());
+                for budget in sweep_budgets(least, most, preset.sweep_points) {
+                    let set = strategy_by_name("alg1", &params)?.select(
+                        log_y,
+                        &Budget::pairs(budget),
+                        preset.seed,
+                        progress,
+                    )?;
+                    sweep_samples.push(sweep_point(label, models, &test, set, progress)?);
+                }
+                let Some(set) = done.get(1).and_then(|r| r.set.clone()) else { continue };
+                for &k in sizes.iter().filter(|&&k| k <= log_y.components()) {
+                    let point =
+                        sweep_point(label, &truncated(full, k), &test, set.clone(), progress)?;
+                    sweep_basis.push(point);
+                }
+            }
+            Ok(())
+        })?;
+    }
+
     if let Some(dir) = figures_dir
         && preset.render_size > 0
     {
@@ -298,6 +391,8 @@ pub fn run_class(
         abtf_proj,
         abtf_samplings,
         table2_k,
+        sweep_samples,
+        sweep_basis,
         stages: clock.into_stats(),
     })
 }

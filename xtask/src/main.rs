@@ -77,16 +77,21 @@ fn bench(root: &Path, args: &[String]) -> Result<()> {
 fn paper(root: &Path, args: &[String]) -> Result<()> {
     let mut preset = "quick".to_string();
     let mut demo_args: Vec<String> = Vec::new();
+    let mut sweeps = true;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--preset" => preset = it.next().context("--preset needs a name")?.clone(),
+            "--no-sweeps" => sweeps = false,
             "--classes" | "--seed" => {
                 demo_args.push(a.clone());
                 demo_args.push(it.next().with_context(|| format!("{a} needs a value"))?.clone());
             }
             other => bail!("unknown argument `{other}` for `cargo xtask paper`"),
         }
+    }
+    if sweeps {
+        demo_args.push("--sweeps".into());
     }
     cargo(root, &["build", "--release", "--quiet", "-p", "btf-cli"])?;
     let out = root.join("target/experiments/paper").join(&preset);
@@ -107,7 +112,10 @@ fn paper(root: &Path, args: &[String]) -> Result<()> {
         "command": format!("btf demo --preset {preset} {}", demo_args.join(" ")),
     });
     let spec = serde_json::to_string_pretty(&spec)? + "\n";
-    std::fs::write(out.join("spec.json"), spec).context("writing spec.json")?;
+    // Temp file + rename, as every output of the project: never a half-written spec.
+    let tmp = out.join(".spec.json.tmp");
+    std::fs::write(&tmp, spec).context("writing spec.json")?;
+    std::fs::rename(&tmp, out.join("spec.json")).context("writing spec.json")?;
     let btf = root.join("target/release/btf");
     let status = Command::new(&btf)
         .args(["demo", "--preset", &preset, "--out"])

@@ -39,6 +39,10 @@ pub struct Args {
     /// Skip the renderings of figure 4.
     #[arg(long)]
     no_renderings: bool,
+    /// Also sweep the number of samples (k/p² to twice the parabolic map's) and the basis
+    /// size, with tables and plots in the report (`cargo xtask paper` does).
+    #[arg(long)]
+    sweeps: bool,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -52,6 +56,7 @@ pub fn run(args: Args) -> Result<()> {
     if args.no_renderings {
         preset.render_size = 0;
     }
+    preset.sweeps = args.sweeps;
     let figures = args.out.join("figures");
     let done_dir = args.out.join("classes");
     for dir in [&figures, &done_dir] {
