@@ -186,7 +186,7 @@ impl RandomizedSvdParams {
 }
 
 /// The fitting method and its parameters. Serialised (in model files) as
-/// `{"method": "randomized_svd", "oversample": 10, "power_iterations": 2}` and so on.
+/// `{"method": "randomized_svd", "oversample": 20, "power_iterations": 3}` and so on.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "method", rename_all = "snake_case")]
 pub enum Fitter {
