@@ -15,12 +15,14 @@
 //! #{eig(T) < σ} = #{λᵢ < σ} + #{eig S(σ) > 0} − #{dᵢ = +1},
 //! ```
 //!
-//! so each evaluation costs `O(k·R²)`. The search starts from the Rayleigh–Ritz value of
-//! the principal submatrix of `T` on the smallest `λᵢ` (an upper bound, by Cauchy
-//! interlacing), inside a bracket from Weyl's and Cauchy's bounds, and shrinks it by a
-//! Newton step on the eigenvalue of `S(σ)` that crosses zero (eigenvalues of `S` grow
-//! with σ: `S′ = Wᵀ(Λ−σ)⁻²W ⪰ 0`), safeguarded by bisection. Unlike Lanczos or LOBPCG
-//! this cannot settle on the wrong eigenvalue. `λmax` is the same search on `−T`.
+//! so each evaluation costs `O(k·R²)`. Rayleigh quotient iteration starts from the
+//! Rayleigh–Ritz pair of the principal submatrix of `T` on the smallest `λᵢ`; a Rayleigh
+//! quotient is never below `λmin(T)`, so its value σ is an upper bound, and a count of 0
+//! at `σ − δ` certifies `λmin ∈ [σ − δ, σ]`. If the certificate fails (RQI found another
+//! eigenvalue, or stalled), a Newton step on the eigenvalue of `S(σ)` that crosses zero
+//! (eigenvalues of `S` grow with σ: `S′ = Wᵀ(Λ−σ)⁻²W ⪰ 0`), safeguarded by bisection,
+//! searches a bracket from Weyl's and Cauchy's bounds. Unlike Lanczos or LOBPCG this
+//! cannot settle on the wrong eigenvalue. `λmax` is the same search on `−T`.
 //!
 //! An accepted swap appends its columns to `P` and updates `G` (two rank-p² GEMMs); when
 //! `P` has more than [`MAX_PENDING_RANK`] columns, `G` is re-diagonalised (the only
@@ -261,9 +263,10 @@ fn solve(e: &Eval, x: &Array1<f64>) -> Option<Array1<f64>> {
 ///
 /// Rayleigh quotient iteration from the Rayleigh–Ritz pair of the principal submatrix on
 /// the smallest `λᵢ` (solves by Woodbury, `O(k·R)` after each `O(k·R²)` evaluation)
-/// usually converges in two or three steps; the result is accepted only if the count is
-/// 0 just below it and ≥ 1 just above it. Otherwise (RQI found another eigenvalue, or
-/// stalled) a safeguarded Newton/bisection search on the count brackets it.
+/// usually converges in two or three steps; the result σ (an upper bound on `λmin`, as
+/// every Rayleigh quotient) is accepted only if the count is 0 just below it. Otherwise
+/// (RQI found another eigenvalue, or stalled) a safeguarded Newton/bisection search on the
+/// count brackets it.
 pub fn smallest_eigenvalue(
     lambda: &[f64],
     w: ArrayView2<'_, f64>,

@@ -9,8 +9,9 @@
 //! Key design decision: the fast Algorithm 1 ([`alg1`]) never takes an SVD inside the
 //! loop. It keeps the eigendecomposition of the Gram matrix `G = (MU)ᵀ(MU)` (f64); a swap
 //! is a rank-`2p²` update `Λ + W D Wᵀ` in that eigenbasis, whose extreme eigenvalues it
-//! finds *exactly* by a safeguarded Newton iteration on the Haynsworth inertia count (no
-//! iterative eigensolver that could miss an eigenvalue), so it takes the same
+//! finds by Rayleigh quotient iteration, each result certified by the Haynsworth inertia
+//! count (with a safeguarded Newton/bisection search on the count as the fallback), so no
+//! eigenvalue can be missed and it takes the same
 //! accept/reject decisions as the naive reference that recomputes the singular values of
 //! `MU` every step.
 //!
