@@ -28,12 +28,14 @@ pub(crate) struct ChannelPlanes {
     pub(crate) components: usize,
     /// `rows == W·H` (and `cols == nL·nV`): `U` holds texels (btflib accepts it).
     pub(crate) transposed: bool,
+    /// The singular values, `1 × K_c`.
+    pub(crate) s: Plane,
     pub(crate) u: Plane,
     pub(crate) sxv: Plane,
 }
 
 impl ChannelPlanes {
-    fn factors(&self) -> Factors {
+    pub(crate) fn factors(&self) -> Factors {
         let (dir, texel) = if self.transposed { (self.sxv, self.u) } else { (self.u, self.sxv) };
         Factors { dir, texel, dir_interleave: 1, texel_interleave: 1 }
     }
@@ -107,13 +109,14 @@ pub(crate) fn read_header<R: Read + Seek>(
             ));
         };
         let k = u64::from(components);
-        planes::locate(input, 1, k, scalar, &format!("channel {c} singular values"))?;
+        let s = planes::locate(input, 1, k, scalar, &format!("channel {c} singular values"))?;
         let u = planes::locate(input, rows, k, scalar, &format!("channel {c} U"))?;
         let sxv = planes::locate(input, cols, k, scalar, &format!("channel {c} SxV"))?;
         channels.push(ChannelPlanes {
             scalar,
             components: components as usize,
             transposed,
+            s,
             u,
             sxv,
         });
@@ -180,7 +183,8 @@ pub(crate) fn read_data<R: Read + Seek>(
 }
 
 /// A DFMF file's content in factorised form: per channel `d_c = U_c · SxV_cᵀ`, then the
-/// colour model. Written by [`write_dfmf_factors`]; what [`crate::write`] builds from a BTF.
+/// colour model. Written by [`write_dfmf_factors`] (what [`crate::write`] builds from a
+/// BTF), read without the product by [`crate::read_dfmf_factors`].
 #[derive(Debug, Clone)]
 pub struct DfmfFactors {
     /// Texels per row.

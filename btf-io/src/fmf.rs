@@ -26,12 +26,14 @@ pub(crate) struct FmfHeader {
     pub(crate) components: usize,
     pub(crate) scalar: u8,
     pub(crate) transposed: bool,
+    /// The singular values, `1 × K`.
+    pub(crate) s: Plane,
     u: Plane,
     sxv: Plane,
 }
 
 impl FmfHeader {
-    fn factors(&self) -> Factors {
+    pub(crate) fn factors(&self) -> Factors {
         let nc = self.common.channels.len();
         if self.transposed {
             Factors { dir: self.sxv, texel: self.u, dir_interleave: 1, texel_interleave: nc }
@@ -105,7 +107,7 @@ pub(crate) fn read_header<R: Read + Seek>(
             ),
         ));
     };
-    planes::locate(input, 1, u64::from(k), scalar, "the singular values")?;
+    let s = planes::locate(input, 1, u64::from(k), scalar, "the singular values")?;
     let u = planes::locate(input, rows, u64::from(k), scalar, "U")?;
     let sxv = planes::locate(input, cols, u64::from(k), scalar, "SxV")?;
     if input.remaining() > 0 {
@@ -124,6 +126,7 @@ pub(crate) fn read_header<R: Read + Seek>(
         components: k0.min(k) as usize,
         scalar,
         transposed,
+        s,
         u,
         sxv,
     })

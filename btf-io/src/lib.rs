@@ -27,6 +27,8 @@ mod dfmf;
 mod direction;
 mod error;
 mod exr;
+#[cfg(test)]
+mod factor_tests;
 mod fmf;
 mod format;
 mod header;
@@ -48,7 +50,7 @@ pub use exr::{
 };
 pub use format::{
     Crop, FileInfo, FileSource, Format, ReadOptions, WriteOptions, color_model_name, detect,
-    inspect, parse_header_bytes, read, read_bytes, read_with, write, write_with,
+    inspect, parse_header_bytes, read, read_bytes, read_dfmf_factors, read_with, write, write_with,
 };
 pub use header::Signature;
 pub use manifest::{

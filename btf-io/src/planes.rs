@@ -138,7 +138,6 @@ pub(crate) fn decode<R: Read + Seek>(
     first_channel: usize,
     limits: &Limits,
 ) -> Result<()> {
-    let n = out.pairs();
     let groups = f.dir_interleave.max(f.texel_interleave);
     if k == 0 {
         for c in first_channel..first_channel + groups {
@@ -146,6 +145,33 @@ pub(crate) fn decode<R: Read + Seek>(
         }
         return Ok(());
     }
+    let (p, t) = read_planes(input, f, what, k, width, crop, sel, limits)?;
+    let ti = f.texel_interleave;
+    for g in 0..groups {
+        let pg =
+            if f.dir_interleave > 1 { p.slice(s![g..;f.dir_interleave, ..]) } else { p.view() };
+        let tg = if ti > 1 { t.slice(s![g..;ti, ..]) } else { t.view() };
+        btf_linalg::matmul_into(1.0f32, pg, tg.t(), 0.0, out.channel_matrix_mut(first_channel + g));
+    }
+    Ok(())
+}
+
+/// The first `k` components of the selected direction rows and of the crop's texel rows
+/// of `f`, as f32, row-major: `P` (`pairs·dir_interleave × k`, pairs in selection order)
+/// and `T` (`crop texels·texel_interleave × k`, texel `y·crop.width + x`). Both
+/// allocations are checked against `limits` first.
+#[allow(clippy::too_many_arguments)]
+fn read_planes<R: Read + Seek>(
+    input: &mut Input<R>,
+    f: &Factors,
+    what: &str,
+    k: usize,
+    width: usize,
+    crop: Crop,
+    sel: &Selection,
+    limits: &Limits,
+) -> Result<(Array2<f32>, Array2<f32>)> {
+    let n = sel.lights.len() * sel.views.len();
     let dir_rows = n * f.dir_interleave;
     let cap =
         limits.check(&format!("{}: {what}", input.path().display()), (dir_rows * k) as u128, 4)?;
@@ -183,14 +209,79 @@ pub(crate) fn decode<R: Read + Seek>(
         )?;
     }
     let t = Array2::from_shape_vec((texel_rows, k), t).expect("rows × k values were read");
+    Ok((p, t))
+}
 
-    for g in 0..groups {
-        let pg =
-            if f.dir_interleave > 1 { p.slice(s![g..;f.dir_interleave, ..]) } else { p.view() };
-        let tg = if ti > 1 { t.slice(s![g..;ti, ..]) } else { t.view() };
-        btf_linalg::matmul_into(1.0f32, pg, tg.t(), 0.0, out.channel_matrix_mut(first_channel + g));
+/// The factors of `f` without their product: per channel group `g` (one, or `nC` for an
+/// interleaved FMF plane) the direction factor (`pairs × k`, selection order) and the texel
+/// factor (`crop texels × k`), column-major, first `k` components; see [`read_planes`].
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn read_factors<R: Read + Seek>(
+    input: &mut Input<R>,
+    f: &Factors,
+    what: &str,
+    k: usize,
+    width: usize,
+    crop: Crop,
+    sel: &Selection,
+    limits: &Limits,
+) -> Result<Vec<(Array2<f32>, Array2<f32>)>> {
+    let (p, t) = read_planes(input, f, what, k, width, crop, sel, limits)?;
+    let groups = f.dir_interleave.max(f.texel_interleave);
+    let column_major = |a: ArrayView2<'_, f32>| {
+        let mut out = Array2::zeros(a.raw_dim().f());
+        out.assign(&a);
+        out
+    };
+    Ok((0..groups)
+        .map(|g| {
+            let pg =
+                if f.dir_interleave > 1 { p.slice(s![g..;f.dir_interleave, ..]) } else { p.view() };
+            let tg = if f.texel_interleave > 1 {
+                t.slice(s![g..;f.texel_interleave, ..])
+            } else {
+                t.view()
+            };
+            (column_major(pg), column_major(tg))
+        })
+        .collect())
+}
+
+/// Reads the first `k` of a `1 × stride` plane's values (singular values) as f32. They
+/// are informational (decoders ignore them) and an f16 plane overflows for large data, so
+/// a value that is not finite becomes the largest finite f16 (sign kept; NaN becomes 0),
+/// with a warning, instead of failing the read.
+pub(crate) fn read_values<R: Read + Seek>(
+    input: &mut Input<R>,
+    plane: &Plane,
+    what: &str,
+    k: usize,
+) -> Result<Array1<f32>> {
+    debug_assert!(k as u64 <= plane.stride && plane.rows == 1);
+    let s = plane.scalar as usize;
+    let mut buf = vec![0u8; k * s];
+    input.seek(plane.offset)?;
+    input.read_exact(&mut buf, what)?;
+    let mut clamped = 0usize;
+    let v: Vec<f32> = buf
+        .chunks_exact(s)
+        .map(|b| {
+            let x = scalar_to_f32(b);
+            if x.is_finite() {
+                x
+            } else {
+                clamped += 1;
+                if x.is_nan() { 0.0 } else { 65504f32.copysign(x) }
+            }
+        })
+        .collect();
+    if clamped > 0 {
+        log::warn!(
+            "{}: {what}: {clamped} values are not finite (f16 overflow?); clamped to ±65504",
+            input.path().display()
+        );
     }
-    Ok(())
+    Ok(Array1::from_vec(v))
 }
 
 /// Truncated SVD factors of one matrix `A ≈ U · SxVᵀ` (`U` n×k, `SxV` m×k, column-major).

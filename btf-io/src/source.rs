@@ -1,7 +1,7 @@
 //! Streams of materials: the fitting code takes materials one at a time from a source, so a
 //! database never needs to sit on disk or in memory whole.
 
-use crate::{Btf, Result};
+use crate::{Btf, DfmfFactors, Result};
 
 /// An indexed collection of materials, loaded (or generated) one at a time on demand.
 ///
@@ -22,4 +22,15 @@ pub trait MaterialSource: Send + Sync {
 
     /// Loads or generates material `index` as linear RGB.
     fn load(&self, index: usize) -> Result<Btf>;
+
+    /// Material `index` as stored factors of its colour-model-11 channels, if the source
+    /// has them: `Some(f)` promises that channel `c` of `load(index)` after
+    /// `Btf::encode_model11` (or as loaded, if already model 11) is
+    /// `f.planes[c].u · f.planes[c].sxvᵀ` up to rounding, at `f`'s samplings and size, so a
+    /// fit can work on the factors without forming the `n×m` product. The default is
+    /// `Ok(None)` (only the dense `load`); [`crate::FileSource`] offers DFMF model-11 files.
+    fn load_factors(&self, index: usize) -> Result<Option<DfmfFactors>> {
+        let _ = index;
+        Ok(None)
+    }
 }
