@@ -3,6 +3,8 @@
 //!
 //! Materials stream one at a time from a [`MaterialSource`]; only one material (and, per
 //! channel, its one data matrix) is in memory, plus the `O(log N)` partial merges.
+//! Materials stored as factors (DFMF) are fitted from the factors without their product
+//! (see [`fit_material`]).
 //! Parallelism is one level only: materials are fitted one after the other and the big
 //! matrix products inside each fit use the rayon pool (btf-linalg).
 //!
@@ -15,15 +17,15 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use btf_color::ModelChannel;
-use btf_io::{Btf, Flow, MaterialSource, Progress, Sampling};
+use btf_color::{ColorModel, ModelChannel};
+use btf_io::{Btf, DfmfFactors, Flow, MaterialSource, Progress, Sampling};
 use serde::{Deserialize, Serialize};
 
 use crate::file::{to_json, tool_version};
 use crate::tensors::{Tensor, TensorFile, file_error};
 use crate::{
     ChannelModel, ClusterModel, EigenSpace, Error, Fitter, ModelKind, PatchGrid, Result, TreeMerge,
-    abrdf_matrix, abtf_matrix,
+    abrdf_matrix, abtf_matrix, eigenspace_of_abtf_factors, eigenspace_of_factors, patch_positions,
 };
 
 /// Parameters of a cluster fit. Defaults (`ClusterFitParams::default()`), from the paper:
@@ -291,6 +293,17 @@ impl Checkpoint {
 /// checkpoint folder, channels whose checkpoint already exists (made with the same
 /// parameters) are loaded instead of refitted, and new ones are written.
 ///
+/// Factored path: when the source offers the material's model-11 channels as stored
+/// factors `D_c = U_c·SxV_cᵀ` of rank `K_c` ([`MaterialSource::load_factors`]; a
+/// [`btf_io::FileSource`] does for DFMF files, the UBO2014 format) and `params.mean` is
+/// false, each channel's eigenspace is computed from the factors alone, exactly (f64 QR of
+/// the factors and an SVD of a small core, [`eigenspace_of_factors`]; ABTF:
+/// [`eigenspace_of_abtf_factors`] over the same non-overlapping patches as the dense path),
+/// so no `n×m` matrix is formed and `params.fitter` and the seeds are not used. It keeps
+/// `components[c]` vectors, at most `K_c` (the rank of the data). A centred fit
+/// (`mean: true`) always takes the dense path: the centred data are not the stored product.
+/// Checkpoints are the same either way. Which path was taken is logged (`log::info`).
+///
 /// # Errors
 /// [`Error::Mismatch`] if the material is not three-channel RGB or colour model 11 or is
 /// too small for one patch; [`Error::File`] if an existing checkpoint was made with other
@@ -348,7 +361,7 @@ fn fit_material_inner(
             }
         }
     }
-    let mut btf: Option<Btf> = None;
+    let mut data: Option<Loaded> = None;
     let mut samplings: Option<(Sampling, Sampling)> =
         done.iter().flatten().next().map(|c| (c.lights.clone(), c.views.clone()));
     let mut spaces: Vec<EigenSpace> = Vec::with_capacity(3);
@@ -360,45 +373,56 @@ fn fit_material_inner(
             }
             continue;
         }
-        if btf.is_none() {
-            let t = Instant::now();
-            let mut b = source.load(index)?;
-            if !b.is_model11() {
-                if b.channel_count() != 3 {
-                    return Err(Error::Mismatch(format!(
-                        "material {name} has channels {:?}; linear RGB or colour model 11 is needed",
-                        b.channel_names()
-                    )));
-                }
-                b.encode_model11()?;
-            }
-            log::info!(
-                "{name}: loaded {}×{} texels in {:.1} s",
-                b.width(),
-                b.height(),
-                t.elapsed().as_secs_f64()
-            );
-            if let Some((l, v)) = &samplings
-                && !(l.same_directions(b.lights(), 1e-9) && v.same_directions(b.views(), 1e-9))
+        if data.is_none() {
+            let loaded = load(source, index, &name, params)?;
+            let (l, v) = loaded.samplings();
+            if let Some((sl, sv)) = &samplings
+                && !(sl.same_directions(l, 1e-9) && sv.same_directions(v, 1e-9))
             {
                 return Err(Error::Mismatch(format!(
                     "material {name}: its samplings differ from its checkpoints'"
                 )));
             }
-            samplings = Some((b.lights().clone(), b.views().clone()));
-            btf = Some(b);
+            samplings = Some((l.clone(), v.clone()));
+            data = Some(loaded);
         }
-        let b = btf.as_ref().expect("loaded above");
         let t = Instant::now();
         let k = params.components[c.index()];
         let seed = params.seed_for(index, c);
-        let space = match params.kind {
-            ModelKind::Abrdf => {
-                fit_one(&params.fitter, abrdf_matrix(b, c.index())?, k, seed, params.mean)?
-            }
-            ModelKind::Abtf { patch } => {
-                let d = abtf_matrix(b, c.index(), patch, PatchGrid::NonOverlapping)?;
-                fit_one(&params.fitter, d.view(), k, seed, params.mean)?
+        let space = match data.as_ref().expect("loaded above") {
+            Loaded::Dense(b) => match params.kind {
+                ModelKind::Abrdf => {
+                    fit_one(&params.fitter, abrdf_matrix(b, c.index())?, k, seed, params.mean)?
+                }
+                ModelKind::Abtf { patch } => {
+                    let d = abtf_matrix(b, c.index(), patch, PatchGrid::NonOverlapping)?;
+                    fit_one(&params.fitter, d.view(), k, seed, params.mean)?
+                }
+            },
+            Loaded::Factors(f) => {
+                let p = &f.planes[c.index()];
+                match params.kind {
+                    ModelKind::Abrdf => eigenspace_of_factors(p.u.view(), p.sxv.t(), k)?,
+                    ModelKind::Abtf { patch } => {
+                        let positions =
+                            patch_positions(f.width, f.height, patch, PatchGrid::NonOverlapping);
+                        if positions.is_empty() {
+                            return Err(Error::Mismatch(format!(
+                                "no {patch}×{patch} patch fits a {}×{} texture",
+                                f.width, f.height
+                            )));
+                        }
+                        eigenspace_of_abtf_factors(
+                            p.u.view(),
+                            p.sxv.t(),
+                            f.width,
+                            f.height,
+                            patch,
+                            &positions,
+                            k,
+                        )?
+                    }
+                }
             }
         };
         log::info!(
@@ -438,6 +462,76 @@ fn fit_material_inner(
         views,
         channels: spaces.try_into().expect("three channels"),
     }))
+}
+
+/// One material's data as the fit sees it: the dense model-11 BTF, or the stored factors
+/// of its model-11 channels ([`MaterialSource::load_factors`]).
+#[allow(clippy::large_enum_variant)]
+enum Loaded {
+    Dense(Btf),
+    Factors(DfmfFactors),
+}
+
+impl Loaded {
+    fn samplings(&self) -> (&Sampling, &Sampling) {
+        match self {
+            Loaded::Dense(b) => (b.lights(), b.views()),
+            Loaded::Factors(f) => (&f.lights, &f.views),
+        }
+    }
+}
+
+/// Loads material `index`: its factors if the source has them and the fit has no mean
+/// (a centred fit needs the data minus their mean, no longer a product of the stored
+/// factors), else the dense BTF, encoded to colour model 11.
+fn load(
+    source: &dyn MaterialSource,
+    index: usize,
+    name: &str,
+    params: &ClusterFitParams,
+) -> Result<Loaded> {
+    let t = Instant::now();
+    if !params.mean
+        && let Some(f) = source.load_factors(index)?
+    {
+        let (n, m) = (f.lights.len() * f.views.len(), f.width * f.height);
+        let ok = f.color_model == ColorModel::YlogUdivYVdivY
+            && f.planes.len() == 3
+            && f.planes
+                .iter()
+                .all(|p| p.u.nrows() == n && p.sxv.nrows() == m && p.u.ncols() == p.sxv.ncols());
+        if !ok {
+            return Err(Error::Mismatch(format!(
+                "material {name}: the source's factors are not three colour-model-11 channels of {n} direction pairs × {m} texels"
+            )));
+        }
+        log::info!(
+            "{name}: factored path, {}×{} texels, K = {:?}, loaded in {:.1} s",
+            f.width,
+            f.height,
+            f.planes.iter().map(|p| p.u.ncols()).collect::<Vec<_>>(),
+            t.elapsed().as_secs_f64()
+        );
+        return Ok(Loaded::Factors(f));
+    }
+    let mut b = source.load(index)?;
+    if !b.is_model11() {
+        if b.channel_count() != 3 {
+            return Err(Error::Mismatch(format!(
+                "material {name} has channels {:?}; linear RGB or colour model 11 is needed",
+                b.channel_names()
+            )));
+        }
+        b.encode_model11()?;
+    }
+    log::info!(
+        "{name}: dense path{}, loaded {}×{} texels in {:.1} s",
+        if params.mean { " (centred fit)" } else { "" },
+        b.width(),
+        b.height(),
+        t.elapsed().as_secs_f64()
+    );
+    Ok(Loaded::Dense(b))
 }
 
 /// Whether a file name has the form [`Checkpoint::file_name`] gives (other files in the

@@ -2,6 +2,7 @@
 
 mod cluster;
 mod common;
+mod factored;
 mod factors;
 mod fitters;
 mod merging;
