@@ -3,6 +3,11 @@
 //! 4096, and a quarter-size problem), the backend GEMM at the same shapes for reference
 //! (throughput in elements = flops, so criterion prints GFLOP/s), and the eigenspace merge.
 //!
+//! Group `dfmf_fit` (issue 4): [`fit_material`] of one DFMF material from its file, the
+//! factored path (`FileSource`, which offers the stored factors) against the dense path (a
+//! source that hides them: read, decode, fit), at 32×32 texels and the 81-direction UBO2003
+//! sampling, with all and with 128 stored components per channel.
+//!
 //! Besides the timings, the bench writes a table to stderr once per size: each fitter's
 //! projection error against the Eckart–Young optimum (f64 SVD), its best-of-3 time and the
 //! rate of its large products next to the GEMM's, timed alternately in the same process.
@@ -11,9 +16,14 @@
 
 use std::time::Instant;
 
-use btf_model::{EigenSpace, EmPcaParams, Fitter, RandomizedSvdParams};
+use btf_io::{
+    Btf, ChannelFactors, DfmfFactors, FileSource, MaterialSource, Metadata, ReadOptions, Sampling,
+};
+use btf_model::{
+    ClusterFitParams, EigenSpace, EmPcaParams, Fitter, ModelKind, RandomizedSvdParams, fit_material,
+};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use ndarray::{Array2, ShapeBuilder};
+use ndarray::{Array1, Array2, ShapeBuilder};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -224,5 +234,90 @@ fn bench_merge(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_gemm, bench_em_iteration, bench_fit, bench_merge);
+/// A seeded DFMF material of `w×w` texels at the UBO2003 81-direction sampling with `k`
+/// components per channel, as factors: Gaussian `U` (entries `N(0, 1/n)`) and `SxV`
+/// columns scaled by a power law `27·(i+1)^(−0.8)`, so the model-11 values are about
+/// `N(0, 0.5²)`; log Y gets a constant first component (offset −2).
+fn dfmf_material(w: usize, k: usize, seed: u64) -> DfmfFactors {
+    let s = Sampling::ubo2003_81();
+    let (n, m) = (s.len() * s.len(), w * w);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let planes = (0..3)
+        .map(|c| {
+            let sigma: Vec<f32> = (0..k).map(|i| 27.0 * (i as f32 + 1.0).powf(-0.8)).collect();
+            let mut u = Array2::<f32>::from_shape_simple_fn((n, k).f(), || {
+                rng.sample::<f32, _>(StandardNormal) / (n as f32).sqrt()
+            });
+            let mut sxv = Array2::<f32>::from_shape_simple_fn((m, k).f(), || {
+                rng.sample::<f32, _>(StandardNormal)
+            });
+            for (mut col, &sg) in sxv.columns_mut().into_iter().zip(&sigma) {
+                col *= sg;
+            }
+            if c == 0 {
+                u.column_mut(0).fill(1.0 / (n as f32).sqrt());
+                sxv.column_mut(0).fill(-2.0 * (n as f32).sqrt());
+            }
+            ChannelFactors { s: Array1::from(sigma), u, sxv }
+        })
+        .collect();
+    DfmfFactors {
+        width: w,
+        height: w,
+        channels: Btf::rgb_names(),
+        lights: s.clone(),
+        views: s,
+        metadata: Metadata::default(),
+        color_model: btf_color::ColorModel::YlogUdivYVdivY,
+        planes,
+    }
+}
+
+/// A source that hides the factors of the files it reads: the dense path.
+struct Dense(FileSource);
+
+impl MaterialSource for Dense {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn name(&self, index: usize) -> String {
+        self.0.name(index)
+    }
+    fn load(&self, index: usize) -> btf_io::Result<Btf> {
+        self.0.load(index)
+    }
+}
+
+/// `fit_material` end to end from the file (reading included), default parameters
+/// (components 200/100/100, the randomized SVD) except the kind; 32×32 texels,
+/// n = 81² = 6561 direction pairs, K = 1024 (all components) and K = 128 stored.
+fn bench_dfmf_fit(c: &mut Criterion) {
+    let mut group = c.benchmark_group("dfmf_fit");
+    group.sample_size(10);
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let w = 32;
+    for k in [1024usize, 128] {
+        let path = dir.path().join(format!("k{k}.btf"));
+        btf_io::write_dfmf_factors(&path, &dfmf_material(w, k, 11)).expect("write the material");
+        let factored = FileSource::new(vec![path.clone()], ReadOptions::default());
+        let dense = Dense(FileSource::new(vec![path], ReadOptions::default()));
+        for kind in [ModelKind::Abrdf, ModelKind::Abtf { patch: 3 }] {
+            let params = ClusterFitParams { kind, ..ClusterFitParams::default() };
+            let label = match kind {
+                ModelKind::Abrdf => "abrdf",
+                ModelKind::Abtf { .. } => "abtf3",
+            };
+            let id = format!("{label}-{w}x{w}-ubo81-K{k}");
+            group.bench_function(BenchmarkId::new("factored", &id), |b| {
+                b.iter(|| fit_material(&factored, 0, &params).expect("factored fit"))
+            });
+            group.bench_function(BenchmarkId::new("dense", &id), |b| {
+                b.iter(|| fit_material(&dense, 0, &params).expect("dense fit"))
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_gemm, bench_em_iteration, bench_fit, bench_merge, bench_dfmf_fit);
 criterion_main!(benches);
