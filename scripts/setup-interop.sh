@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Creates the Python environment of the btf-extractor interop test (tests/tests/interop.rs):
+# Creates the Python environment of the btf-extractor interop test (tests/tests/all/interop.rs):
 # a venv at .venv-interop (override with BTF_INTEROP_VENV) holding btf-extractor 1.7.0, whose
 # C++ extension wraps the free btf.hh DFMF/FMF loader (MIT). btf-extractor ships only as an
 # sdist that needs Cython < 0.30 and numpy < 2 at build time, so it is built here without

@@ -22,6 +22,11 @@ use crate::{Error, Real, Result};
 /// is near `σ_{k+1}` for a decaying spectrum; raise `power_iters` (1–3) for a flat one.
 /// Typical values: `oversample = 10`, `power_iters = 2`.
 ///
+/// When the sketch would span the whole smaller dimension (`l = min(m, n)`, e.g. an ABTF
+/// matrix of a small crop: 59049 rows, 64 patches), the range finder can only reproduce
+/// `A`'s own column space at `2·power_iters + 2` passes over it, so the exact thin SVD is
+/// taken instead: cheaper, and exact (`seed` is then unused).
+///
 /// # Errors
 /// [`Error::InvalidParameter`] unless `1 ≤ k ≤ min(m, n)`, [`Error::NonFinite`] for
 /// NaN/∞ in `a`, [`Error::NoConvergence`] from the small SVD.
@@ -42,6 +47,19 @@ pub fn truncated_svd_randomized<T: Real>(
     }
     check_finite(&a, "truncated_svd_randomized: a")?;
     let l = k.saturating_add(oversample).min(r);
+    if l == r {
+        let full = thin_svd(a)?;
+        let column_major = |x: ArrayView2<'_, T>| {
+            let mut out = Array2::<T>::zeros(x.dim().f());
+            out.assign(&x);
+            out
+        };
+        return Ok(ThinSvd {
+            u: column_major(full.u.slice(s![.., ..k])),
+            s: full.s.slice(s![..k]).to_owned(),
+            v: column_major(full.v.slice(s![.., ..k])),
+        });
+    }
     let mut rng = SplitMix64::new(seed);
     let omega = Array2::<T>::from_shape_simple_fn((n, l).f(), || T::from_f64(rng.gaussian()));
     let mut q = orthonormalize(matmul(a, omega.view()).view());

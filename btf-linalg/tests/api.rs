@@ -716,6 +716,19 @@ fn randomized_svd_is_seeded_and_validates_k() {
     }
 }
 
+#[test]
+fn randomized_svd_with_a_full_sketch_is_the_exact_truncated_svd() {
+    // k + oversample ≥ min(m, n): the sketch would span all 12 columns, so the exact thin
+    // SVD is returned (truncated), bit for bit what thin_svd gives, and column-major.
+    let a = Array2::from_shape_fn((40, 12).f(), |(i, j)| ((i * 5 + j * j) % 13) as f32 - 6.0);
+    let exact = thin_svd(a.view()).unwrap();
+    let x = truncated_svd_randomized(a.view(), 5, 7, 3, 1).unwrap();
+    assert_eq!(x.s, exact.s.slice(ndarray::s![..5]));
+    assert_eq!(x.u, exact.u.slice(ndarray::s![.., ..5]));
+    assert_eq!(x.v, exact.v.slice(ndarray::s![.., ..5]));
+    assert!(is_col_major(&x.u) && is_col_major(&x.v));
+}
+
 // ---------------------------------------------------------------- non-finite input
 
 #[test]

@@ -7,6 +7,8 @@ use std::process::Command;
 
 use anyhow::{Context, Result, bail};
 
+mod strategies;
+
 const TASKS: &[(&str, &str)] = &[
     (
         "bench [--save NAME | --baseline NAME] [FILTER]",
@@ -14,8 +16,12 @@ const TASKS: &[(&str, &str)] = &[
     ),
     ("ci", "run exactly what .ci/run runs (tests, fmt, clippy)"),
     (
-        "paper [--preset quick|medium|paper] [--classes a,b] [--seed S]",
+        "paper [--preset quick|medium|paper] [--classes a,b] [--seed S] [--no-sweeps]",
         "the paper's experiment as a reproducible run under target/experiments/paper/<preset>/ (resumable)",
+    ),
+    (
+        "strategies [--class gravel] [--budgets 342,685,1369,2738] [--steps N]",
+        "κ, cost and reconstruction error of every sampling strategy, under target/experiments/strategies/",
     ),
 ];
 
@@ -42,6 +48,7 @@ fn run() -> Result<()> {
         }
         Some("bench") => bench(&root, &args[1..]),
         Some("paper") => paper(&root, &args[1..]),
+        Some("strategies") => strategies::run(&root, &args[1..]),
         Some("ci") => {
             let status =
                 Command::new("bash").arg(root.join(".ci/run")).current_dir(&root).status()?;
@@ -137,7 +144,7 @@ fn command_output(root: &Path, program: &str, args: &[&str]) -> Option<String> {
     out.status.success().then(|| String::from_utf8_lossy(&out.stdout).into_owned())
 }
 
-fn cargo(root: &Path, args: &[&str]) -> Result<()> {
+pub(crate) fn cargo(root: &Path, args: &[&str]) -> Result<()> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let status =
         Command::new(cargo).args(args).current_dir(root).status().context("running cargo")?;

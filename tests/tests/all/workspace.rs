@@ -98,7 +98,7 @@ fn dependencies_flow_one_way() {
     for package in meta["packages"].as_array().unwrap() {
         let name = package["name"].as_str().unwrap();
         let Some(ok) = allowed.get(name) else {
-            problems.push(format!("{name} is not placed in the dependency graph (tests/tests/workspace.rs, ARCHITECTURE.md)"));
+            problems.push(format!("{name} is not placed in the dependency graph (tests/tests/all/workspace.rs, ARCHITECTURE.md)"));
             continue;
         };
         for dep in package["dependencies"].as_array().unwrap() {
