@@ -84,7 +84,10 @@ pub fn plot_samples(
 /// Figure 4 for one class: the held-out material and each reconstruction rendered on a
 /// draped cloth under the same light (`<class>-<label>.png`), the paper's 20× absolute
 /// difference of one texture (θ_l ≈ 45°, θ_v = 0) per reconstruction
-/// (`<class>-<label>-diff20.png`), and all renderings side by side (`<class>-figure4.png`).
+/// (`<class>-<label>-diff20.png`), and a labelled composite (`<class>-figure4.png`): the
+/// renderings in the paper's order (truth, ABRDF pmap, ABRDF optimised, ABTF optimised,
+/// ABTF pmap) with one exposure for all, and below them the texture and the difference
+/// images, enlarged.
 pub fn render_comparison(
     dir: &Path,
     class: &str,
@@ -103,34 +106,91 @@ pub fn render_comparison(
         tiling: 3.0,
         exposure: 1.0,
     };
-    let mut row = Vec::new();
+    // The paper's column order; labels as `abrdf-pmap5`, `abtf-alg1`, …
+    let rank = |label: &str| match (label.starts_with("abrdf"), label.contains("pmap")) {
+        (true, true) => 0,
+        (true, false) => 1,
+        (false, false) => 2,
+        (false, true) => 3,
+    };
+    let mut order: Vec<&(String, Btf)> = reconstructions.iter().collect();
+    order.sort_by_key(|(label, _)| rank(label));
+
     let truth_img = btf_render::render(truth, &scene, progress)?;
     truth_img.write_png(&dir.join(format!("{class}-truth.png")))?;
-    row.push(truth_img);
     let light = nearest_index(truth.lights(), 45.0);
     let view = nearest_index(truth.views(), 0.0);
-    for (label, rec) in reconstructions {
+    let mut renders = vec![("TRUTH".to_string(), truth_img)];
+    let mut diffs = vec![texture_image(truth, light, view)];
+    for (label, rec) in order {
         let img = btf_render::render(rec, &scene, progress)?;
         img.write_png(&dir.join(format!("{class}-{label}.png")))?;
-        row.push(img);
+        renders
+            .push((label.replace('-', " ").replace("alg1", "optimised").to_ascii_uppercase(), img));
         let diff = btf_recon::difference_image(truth, rec, light, view, 20.0)?;
         save_png(&dir.join(format!("{class}-{label}-diff20.png")), &diff)?;
+        diffs.push(diff);
     }
-    let mut strip = RgbImage::from_pixel((size * row.len()) as u32, size as u32, Rgb([0, 0, 0]));
-    for (i, img) in row.iter().enumerate() {
-        let bytes = img.to_srgb8();
+
+    // One exposure for the whole row, from the truth: its 99th-percentile luminance → 0.85.
+    let mut lum: Vec<f32> = (0..size * size)
+        .map(|i| {
+            let [r, g, b] = renders[0].1.pixel(i % size, i / size);
+            0.2126 * r + 0.7152 * g + 0.0722 * b
+        })
+        .filter(|v| *v > 0.0)
+        .collect();
+    lum.sort_by(f32::total_cmp);
+    let p99 = lum.get(lum.len() * 99 / 100).copied().unwrap_or(1.0).max(1e-6);
+    let gain = 0.85 / p99;
+
+    let (label_h, gap) = (14usize, 4usize);
+    let width = renders.len() * (size + gap) + gap;
+    let height = 2 * (label_h + size) + 3 * gap + label_h;
+    let mut img = RgbImage::from_pixel(width as u32, height as u32, Rgb([24, 24, 24]));
+    let white = [230, 230, 230];
+    // The 5×7 font advances 6 pixels a character: cut labels to the image width.
+    let fit = |text: &str| text.chars().take(size / 6).collect::<String>();
+    for (i, (label, render)) in renders.iter().enumerate() {
+        let x0 = gap + i * (size + gap);
+        btf_synth::sheet::draw_text(&mut img, x0, gap, 1, &fit(label), white);
         for y in 0..size {
             for x in 0..size {
-                let o = 3 * (y * size + x);
-                strip.put_pixel(
-                    (i * size + x) as u32,
-                    y as u32,
-                    Rgb([bytes[o], bytes[o + 1], bytes[o + 2]]),
-                );
+                let px = render.pixel(x, y).map(|v| {
+                    (btf_render::srgb_encode((v * gain).clamp(0.0, 1.0)) * 255.0).round() as u8
+                });
+                img.put_pixel((x0 + x) as u32, (gap + label_h + y) as u32, Rgb(px));
+            }
+        }
+        let caption = if i == 0 { "TEXTURE" } else { "DIFF X20" };
+        let y1 = 2 * gap + label_h + size;
+        btf_synth::sheet::draw_text(&mut img, x0, y1, 1, &fit(caption), white);
+        let small = &diffs[i];
+        let (sw, sh) = (small.width() as usize, small.height() as usize);
+        for y in 0..size {
+            for x in 0..size {
+                let p = small.get_pixel((x * sw / size) as u32, (y * sh / size) as u32);
+                img.put_pixel((x0 + x) as u32, (y1 + label_h + y) as u32, *p);
             }
         }
     }
-    save_png(&dir.join(format!("{class}-figure4.png")), &strip)
+    save_png(&dir.join(format!("{class}-figure4.png")), &img)
+}
+
+/// The texture of `btf` at one (light, view) pair, exposed so its 99th percentile is 0.85,
+/// sRGB-encoded.
+fn texture_image(btf: &Btf, light: usize, view: usize) -> RgbImage {
+    let (w, h) = (btf.width(), btf.height());
+    let mut values: Vec<f32> =
+        (0..w * h).map(|i| btf.value(1, i % w, i / w, light, view)).filter(|v| *v > 0.0).collect();
+    values.sort_by(f32::total_cmp);
+    let gain = 0.85 / values.get(values.len() * 99 / 100).copied().unwrap_or(1.0).max(1e-6);
+    RgbImage::from_fn(w as u32, h as u32, |x, y| {
+        Rgb(std::array::from_fn(|c| {
+            let v = btf.value(c, x as usize, y as usize, light, view) * gain;
+            (btf_render::srgb_encode(v.clamp(0.0, 1.0)) * 255.0).round() as u8
+        }))
+    })
 }
 
 /// The direction of a sampling closest to inclination `theta_deg` at azimuth 0.
