@@ -238,8 +238,12 @@ fn residual_basis(u1: ArrayView2<'_, f32>, r: ArrayView2<'_, f32>) -> Result<Arr
     if smax == 0.0 {
         return Ok(Array2::zeros((d, 0).f()));
     }
-    // Directions with σ below the rounding level of R carry nothing.
-    let floor = smax * (d.max(q) as f64) * f64::from(f32::EPSILON);
+    // Directions with σ below the rounding level of R carry nothing. R is f32 and its QR
+    // has a backward error of about √q·ε_f32·‖R‖ (Householder, in practice); a floor that
+    // grew with the row count d (as a worst-case bound does) would cut real directions of
+    // tall models: at d = 205209 rows, d·ε is 2.4 % of ‖R‖ and dropped most of a log Y
+    // basis, whose spectrum is dominated by one component.
+    let floor = smax * 4.0 * (q as f64).sqrt() * f64::from(f32::EPSILON);
     let live = small.s.iter().take_while(|&&s| s > floor).count();
     let w = small.u.slice(s![.., ..live]).mapv(|x| x as f32);
     let mut p = matmul(qr_q.view(), w.view());

@@ -147,3 +147,26 @@ fn merging_a_model_with_itself_adds_no_directions() {
     }
     assert!(f.merge(&f, 0).is_err());
 }
+
+/// A tall merge whose new directions span a wide range (one at 1000, the rest at 1): all
+/// are kept. (A rank floor that grew with the row count once dropped the small ones at this
+/// height, 60000 · ε_f32 = 0.7 % of the largest: most of a log Y basis at paper scale.)
+#[test]
+fn tall_merge_keeps_directions_far_below_the_largest() {
+    let (d, m) = (60_000, 12);
+    let mut sigma = vec![1000.0];
+    sigma.extend(std::iter::repeat_n(1.0, m - 1));
+    let a = spectrum_matrix(d, m, &sigma, 0.0, 1);
+    let b = spectrum_matrix(d, m, &sigma, 0.0, 2);
+    let merged = full(&a).merge(&full(&b), usize::MAX).unwrap();
+    assert_eq!(
+        merged.components(),
+        2 * m,
+        "two random 12-dim subspaces of R^60000 are independent"
+    );
+    let mut data = ndarray::Array2::<f32>::zeros((d, 2 * m));
+    data.slice_mut(ndarray::s![.., ..m]).assign(&a);
+    data.slice_mut(ndarray::s![.., m..]).assign(&b);
+    // Everything kept: the union is represented to f32 rounding.
+    assert!(projection_error(merged.basis.view(), data.view()) < f32_tol(d));
+}
