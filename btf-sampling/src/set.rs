@@ -18,7 +18,9 @@ pub struct SampleSet {
     pub strategy: String,
     /// The seed it was run with.
     pub seed: u64,
-    /// `κ(MU)` (ABTF: `κ((I_{p²}⊗M)U)`) for the model the set was chosen for.
+    /// `κ(MU)` (ABTF: `κ((I_{p²}⊗M)U)`) for the model the set was chosen for; `∞` for a
+    /// rank-deficient set (JSON `null`).
+    #[serde(with = "kappa_json")]
     pub kappa: f64,
     /// Number of light directions of the sampling the indices refer to (`nL`).
     pub light_count: usize,
@@ -176,7 +178,9 @@ pub struct SampleSetFile {
     pub strategy: String,
     /// Seed the strategy ran with.
     pub seed: u64,
-    /// Condition number of the set for the model's basis.
+    /// Condition number of the set for the model's basis; `∞` (JSON `null`) if the set is
+    /// rank-deficient for it.
+    #[serde(with = "kappa_json")]
     pub kappa: f64,
     /// The model the set was chosen for.
     pub model: ModelIdentity,
@@ -307,5 +311,18 @@ impl SampleSetFile {
     pub fn write(&self, path: &Path) -> Result<()> {
         btf_io::write_atomic(path, self.to_json().as_bytes())?;
         Ok(())
+    }
+}
+
+/// κ in JSON: a number, or `null` for `∞` (a rank-deficient set; JSON has no infinity).
+mod kappa_json {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(kappa: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if kappa.is_finite() { s.serialize_f64(*kappa) } else { s.serialize_none() }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
     }
 }

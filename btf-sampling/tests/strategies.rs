@@ -153,6 +153,13 @@ fn sample_file_round_trips_and_rejects_damage() {
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["pairs"][0][0].as_u64().unwrap() as usize, set.pairs[0].0);
     assert_eq!(v["cost"]["pairs"], 15);
+    // A rank-deficient set (κ = ∞) is written as null and read back as ∞.
+    let mut singular = file.clone();
+    singular.kappa = f64::INFINITY;
+    let text = singular.to_json();
+    assert!(text.contains("\"kappa\": null"), "{text}");
+    let back = SampleSetFile::from_json(&text, Path::new("x.json")).unwrap();
+    assert_eq!(back.kappa, f64::INFINITY);
     // Damaged files: a repeated pair, an index outside the sampling, a wrong cost.
     let mut bad = file.clone();
     bad.pairs[1] = bad.pairs[0];
