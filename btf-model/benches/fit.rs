@@ -10,11 +10,13 @@
 //!
 //! Besides the timings, the bench writes a table to stderr once per size: each fitter's
 //! projection error against the Eckart–Young optimum (f64 SVD), its best-of-3 time and the
-//! rate of its large products next to the GEMM's, timed alternately in the same process.
+//! rate of its large products next to the GEMM's, timed alternately in the same process
+//! (minutes of work that a criterion filter does not skip: set `FIT_BENCH_NO_TABLE=1` to
+//! leave it out, e.g. `FIT_BENCH_NO_TABLE=1 cargo bench -p btf-model --bench fit dfmf_fit`).
 //! Benches are binaries, not libraries, so the print lints are lifted here.
 #![allow(clippy::print_stderr)]
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use btf_io::{
     Btf, ChannelFactors, DfmfFactors, FileSource, MaterialSource, Metadata, ReadOptions, Sampling,
@@ -149,7 +151,9 @@ fn bench_fit(c: &mut Criterion) {
     group.sample_size(10);
     for (n, m, k) in SIZES {
         let d = data(n, m, 42);
-        accuracy_table(&d, k);
+        if std::env::var_os("FIT_BENCH_NO_TABLE").is_none() {
+            accuracy_table(&d, k);
+        }
         let id = format!("{n}x{m}->{k}");
         if n * m <= 1 << 20 {
             group.bench_with_input(BenchmarkId::new("exact", &id), &d, |b, d| {
@@ -293,7 +297,11 @@ impl MaterialSource for Dense {
 /// n = 81² = 6561 direction pairs, K = 1024 (all components) and K = 128 stored.
 fn bench_dfmf_fit(c: &mut Criterion) {
     let mut group = c.benchmark_group("dfmf_fit");
-    group.sample_size(10);
+    // Seconds per iteration: the minimum of 10 samples, a short warm-up.
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(5));
     let dir = tempfile::tempdir().expect("a temporary folder");
     let w = 32;
     for k in [1024usize, 128] {
