@@ -271,3 +271,47 @@ fn bad_requests_name_the_file() {
     assert!(matches!(err, Error::TooLarge { .. }), "{err}");
     assert!(err.to_string().contains("m.btf"), "{err}");
 }
+
+/// A DFMF in the transposed orientation (spec §4: `U` holds texels, `SxV` direction
+/// pairs) gives the same factors, in the standard orientation.
+#[test]
+fn transposed_files_give_standard_factors() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("std.btf");
+    let f = random_factors(5, 4, 6);
+    write_dfmf_factors(&path, &f).unwrap();
+    let b = std::fs::read(&path).unwrap();
+    let (n, m) = (28usize, 20usize);
+    let sizes: Vec<usize> = f.planes.iter().map(|p| 13 + 2 * (p.s.len() * (1 + n + m))).collect();
+    let channels_at = b.len() - sizes.iter().sum::<usize>();
+    let mut t = b[..channels_at].to_vec();
+    let mut at = channels_at;
+    for (p, size) in f.planes.iter().zip(&sizes) {
+        let k = p.s.len();
+        t.push(2);
+        t.extend_from_slice(&(k as u32).to_le_bytes());
+        t.extend_from_slice(&(m as u32).to_le_bytes());
+        t.extend_from_slice(&(n as u32).to_le_bytes());
+        let s = at + 13;
+        let u = s + 2 * k;
+        let sxv = u + 2 * n * k;
+        t.extend_from_slice(&b[s..u]);
+        t.extend_from_slice(&b[sxv..sxv + 2 * m * k]); // the texel factor first
+        t.extend_from_slice(&b[u..sxv]);
+        at += size;
+    }
+    let tpath = dir.path().join("transposed.btf");
+    std::fs::write(&tpath, &t).unwrap();
+    let options = ReadOptions {
+        crop: Some(Crop { x: 1, y: 2, width: 3, height: 2 }),
+        views: Some(vec![2, 0]),
+        ..ReadOptions::default()
+    };
+    for o in [ReadOptions::default(), options] {
+        let a = read_dfmf_factors(&path, &o).unwrap();
+        let b = read_dfmf_factors(&tpath, &o).unwrap();
+        for (x, y) in a.planes.iter().zip(&b.planes) {
+            assert_eq!((&x.s, &x.u, &x.sxv), (&y.s, &y.u, &y.sxv));
+        }
+    }
+}
