@@ -42,6 +42,75 @@ pub(crate) fn par() -> Par {
 /// limit is reached.
 pub fn thin_svd<T: Real>(a: ArrayView2<'_, T>) -> Result<ThinSvd<T>> {
     check_finite(&a, "thin_svd: a")?;
+    if !is_f64::<T>() {
+        return svd_through_f64(a, true).map(|(s, uv)| {
+            let (u, v) = uv.expect("vectors requested");
+            ThinSvd { u, s, v }
+        });
+    }
+    faer_thin_svd(a)
+}
+
+/// `true` for f64. faer 0.24's f32 Householder QR (and with it its f32 SVD, which starts
+/// with one) is wrong on tall matrices: on a 5000×100 f32 matrix with one dominant
+/// component (σ₁ = 2·10⁴, the rest 13–40, far above ε·σ₁) it returns R with only the first
+/// two diagonal entries nonzero, single- or multi-threaded, while 1000 rows and every f64
+/// case are exact to rounding (`examples/qr_f32_probe.rs`; a 205209×100 ABTF log Y matrix
+/// came back with 6 nonzero singular values of 100). So every f32 QR, orthonormalisation
+/// and SVD here runs in f64 and rounds the results to f32 (twice the memory of the input
+/// for the copy; GEMMs stay in f32, where faer is right).
+fn is_f64<T: Real>() -> bool {
+    std::any::TypeId::of::<T>() == std::any::TypeId::of::<f64>()
+}
+
+/// A column-major f64 copy.
+fn to_f64_matrix<T: Real>(a: ArrayView2<'_, T>) -> Array2<f64> {
+    let mut out = Array2::<f64>::zeros(a.dim().f());
+    out.zip_mut_with(&a, |o, &v| *o = v.to_f64());
+    out
+}
+
+/// A column-major copy rounded to `T`.
+fn from_f64_matrix<T: Real>(a: &Array2<f64>) -> Array2<T> {
+    let mut out = Array2::<T>::zeros(a.dim().f());
+    out.zip_mut_with(a, |o, &v| *o = T::from_f64(v));
+    out
+}
+
+/// `(U, V)` of an SVD.
+type SingularVectors<T> = (Array2<T>, Array2<T>);
+
+/// The SVD of an f32 matrix through f64 (see [`is_f64`]): Householder QR (in f64, then
+/// `Q` rounded), the SVD of the small triangular factor in f64, `U = Q·W` as an f32 GEMM.
+/// A wide matrix goes through its transpose.
+fn svd_through_f64<T: Real>(
+    a: ArrayView2<'_, T>,
+    vectors: bool,
+) -> Result<(Array1<T>, Option<SingularVectors<T>>)> {
+    let (m, n) = a.dim();
+    if m.min(n) == 0 {
+        let s = Array1::zeros(0);
+        return Ok((s, vectors.then(|| (Array2::zeros((m, 0).f()), Array2::zeros((n, 0).f())))));
+    }
+    if m < n {
+        let (s, uv) = svd_through_f64(a.t(), vectors)?;
+        return Ok((s, uv.map(|(u, v)| (v, u))));
+    }
+    let (q, r) = qr_unchecked(a);
+    let r64 = r.mapv(|x| x.to_f64());
+    let small = faer_thin_svd(r64.view()).map_err(|e| match e {
+        Error::NoConvergence { what, .. } => Error::NoConvergence { what, rows: m, cols: n },
+        other => other,
+    })?;
+    let s = small.s.mapv(T::from_f64);
+    if !vectors {
+        return Ok((s, None));
+    }
+    let u = crate::gemm::matmul(q.view(), from_f64_matrix::<T>(&small.u).view());
+    Ok((s, Some((u, from_f64_matrix(&small.v)))))
+}
+
+fn faer_thin_svd<T: Real>(a: ArrayView2<'_, T>) -> Result<ThinSvd<T>> {
     let (m, n) = a.dim();
     let r = m.min(n);
     let mut u = Array2::<T>::zeros((m, r).f());
@@ -80,6 +149,10 @@ pub fn thin_svd<T: Real>(a: ArrayView2<'_, T>) -> Result<ThinSvd<T>> {
 /// As [`thin_svd`].
 pub fn singular_values<T: Real>(a: ArrayView2<'_, T>) -> Result<Array1<T>> {
     check_finite(&a, "singular_values: a")?;
+    if !is_f64::<T>() {
+        // See svd_through_f64: faer's f32 SVD is not accurate enough.
+        return svd_through_f64(a, false).map(|(s, _)| s);
+    }
     let (m, n) = a.dim();
     let r = m.min(n);
     let mut s = Array1::<T>::zeros(r);
@@ -144,6 +217,10 @@ pub fn thin_qr<T: Real>(a: ArrayView2<'_, T>) -> Result<(Array2<T>, Array2<T>)> 
 /// [`thin_qr`] without the finiteness check (NaN in, NaN out; Householder QR has no
 /// iteration that could fail to stop).
 pub(crate) fn qr_unchecked<T: Real>(a: ArrayView2<'_, T>) -> (Array2<T>, Array2<T>) {
+    if !is_f64::<T>() {
+        let (q, r) = qr_unchecked(to_f64_matrix(a).view());
+        return (from_f64_matrix(&q), from_f64_matrix(&r));
+    }
     let (m, n) = a.dim();
     let p = m.min(n);
     let mut r = Array2::<T>::zeros((p, n).f());
@@ -168,6 +245,9 @@ pub fn orthonormalize<T: Real>(a: ArrayView2<'_, T>) -> Array2<T> {
     let (m, n) = a.dim();
     if m.min(n) == 0 {
         return Array2::zeros((m, 0).f());
+    }
+    if !is_f64::<T>() {
+        return from_f64_matrix(&orthonormalize(to_f64_matrix(a).view()));
     }
     let (work, coeff) = householder_qr(a);
     thin_q(work, &coeff)

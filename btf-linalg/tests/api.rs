@@ -754,3 +754,44 @@ fn non_finite_input_is_an_error() {
     assert!(matches!(e, Error::NonFinite { row: 0, col: 4, .. }), "{e}");
     assert!(e.to_string().contains("thin_svd"), "{e}");
 }
+
+// ---------------------------------------------------------------- tall f32 (faer 0.24 QR)
+
+/// A tall f32 matrix with one dominant component: faer's own f32 QR loses everything
+/// after the second column here (examples/qr_f32_probe.rs); ours runs it in f64. The
+/// results must agree with the f64 decompositions of the same values to f32 rounding of
+/// the outputs (relative to σ₁ = ‖A‖₂, times a small constant for the products).
+#[test]
+fn tall_f32_decompositions_match_f64() {
+    let (m, n) = (6000, 40);
+    let a = Array2::<f32>::from_shape_fn((m, n).f(), |(i, j)| {
+        let h = (i.wrapping_mul(2654435761) ^ j.wrapping_mul(40503)) % 1000;
+        -5.0 + 0.01 * (i % 7) as f32 + 1e-4 * h as f32 * (1.0 + j as f32 / 20.0)
+    });
+    let a64 = a.mapv(f64::from);
+    let s64 = singular_values(a64.view()).unwrap();
+    let tol = 16.0 * f64::from(f32::EPSILON) * s64[0];
+    assert!(s64[n - 1] > 100.0 * tol, "the test matrix has full rank well above rounding");
+    let s32 = singular_values(a.view()).unwrap();
+    let svd = thin_svd(a.view()).unwrap();
+    for i in 0..n {
+        assert!((f64::from(s32[i]) - s64[i]).abs() <= tol, "σ{i}: {} vs {}", s32[i], s64[i]);
+        assert!(
+            (f64::from(svd.s[i]) - s64[i]).abs() <= tol,
+            "thin σ{i}: {} vs {}",
+            svd.s[i],
+            s64[i]
+        );
+    }
+    let (q, r) = thin_qr(a.view()).unwrap();
+    let (_, r64) = thin_qr(a64.view()).unwrap();
+    for i in 0..n {
+        assert!((f64::from(r[[i, i]]).abs() - r64[[i, i]].abs()).abs() <= tol, "R{i}{i}");
+    }
+    // Q·R reproduces A, and orthonormalize spans A's columns.
+    let qr = naive(to64(q.view()).view(), to64(r.view()).view());
+    assert!(max_abs_diff(&qr, &a64) <= tol);
+    let o = to64(orthonormalize(a.view()).view());
+    let residual = &a64 - &naive(o.view(), naive(o.t(), a64.view()).view());
+    assert!(fro(&residual) <= tol * (n as f64).sqrt());
+}
