@@ -258,6 +258,19 @@ pub fn plot_errors(
         );
     }
     let mut png = RgbImage::from_pixel(w as u32, h as u32, Rgb([255, 255, 255]));
+    for t in 0..=4 {
+        let v = max * t as f64 / 4.0;
+        line(&mut png, left, y_of(v), w - 20.0, y_of(v), [221, 221, 221]);
+        let label = format!("{v:.1}%");
+        btf_synth::sheet::draw_text(
+            &mut png,
+            5,
+            (y_of(v) - 3.0).max(0.0) as usize,
+            1,
+            &label,
+            [0, 0, 0],
+        );
+    }
     for (c, class) in classes.iter().enumerate() {
         let x0 = left + c as f64 * group + group * 0.1;
         let _ = writeln!(

@@ -420,7 +420,7 @@ pub fn write_report(dir: &Path, report: &ExperimentReport) -> Result<()> {
                     &figures_dir.join(format!("{name}.png")),
                     &format!("{} reconstruction error vs {x_label}", model.to_uppercase()),
                     x_label,
-                    "log Y error (percent)",
+                    "log Y error (%)",
                     &series,
                 )?;
             }
