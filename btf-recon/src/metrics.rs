@@ -105,16 +105,29 @@ pub fn channel_errors(reference: &Btf, estimate: &Btf) -> Result<ChannelErrors> 
 
 /// PSNR in dB over all values of all channels: `10 log10(peak² / MSE)` with `peak` the
 /// reference's largest absolute value (HDR data have no fixed white); ∞ for identical
-/// data.
+/// data. The estimate is first clamped to the reference's range `[min, max]`, as a display
+/// would: a reconstruction in log Y that overshoots at a few values turns into enormous
+/// RGB (`exp(20) ≈ 5·10⁸`), and without the clamp those few values alone decide the number
+/// (the quick demo saw −150 dB for reconstructions whose log-Y error is 15 %).
 ///
 /// # Errors
 /// [`Error::Mismatch`] for BTFs of different shapes.
 pub fn psnr(reference: &Btf, estimate: &Btf) -> Result<f64> {
     check_same(reference, estimate)?;
     let (r, e) = (reference.data(), estimate.data());
-    let peak = r.par_iter().map(|v| f64::from(v.abs())).reduce(|| 0.0, f64::max);
-    let se: f64 =
-        r.par_iter().zip(e.par_iter()).map(|(&a, &b)| (f64::from(a) - f64::from(b)).powi(2)).sum();
+    if r.is_empty() {
+        return Ok(f64::INFINITY);
+    }
+    let (lo, hi) = r
+        .par_iter()
+        .map(|&v| (v, v))
+        .reduce(|| (f32::INFINITY, f32::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)));
+    let peak = f64::from(lo.abs().max(hi.abs()));
+    let se: f64 = r
+        .par_iter()
+        .zip(e.par_iter())
+        .map(|(&a, &b)| (f64::from(a) - f64::from(b.clamp(lo, hi))).powi(2))
+        .sum();
     let mse = se / r.len() as f64;
     Ok(if mse == 0.0 { f64::INFINITY } else { 10.0 * (peak * peak / mse).log10() })
 }
@@ -217,6 +230,10 @@ mod tests {
         let want = 10.0 * (1.0 / (0.25 / len)).log10();
         assert!((psnr(&r, &e).unwrap() - want).abs() < 1e-9);
         assert_eq!(psnr(&r, &r).unwrap(), f64::INFINITY);
+        // An overshoot far beyond the reference's range counts as the range's end (1.0,
+        // again 0.5 off), not as 10⁹.
+        let wild = btf(|i| (i % 5) as f32 * 0.25 + if i == 7 { 1e9 } else { 0.0 });
+        assert!((psnr(&r, &wild).unwrap() - want).abs() < 1e-9);
         assert_eq!(relative_error(&[3.0, 4.0], &[3.0, 4.0]), 0.0);
         assert!((relative_error(&[3.0, 4.0], &[0.0, 4.0]) - 0.6).abs() < 1e-15);
         // Flat index 7 is channel 0, texel 0, pair 7 = (light 3, view 1) of 4×4 directions.

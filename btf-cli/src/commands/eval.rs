@@ -35,8 +35,9 @@ fn parse_pair(s: &str) -> Result<(usize, usize), String> {
     btf eval --model wood.safetensors --samples alg1.json wood02.btf --error-image 0,0 -o err.png\n\n\
     Errors are relative Frobenius norms per colour-model-11 channel (log_y, u_over_y,\n\
     v_over_y); the projection U(UᵀB) on the same patch layout is the lower bound.\n\
-    psnr_rgb is over linear RGB with the reference's maximum as peak; seconds is the\n\
-    reconstruction's wall time. The error image is |rec − full|·20 at pair L,V.")]
+    psnr_rgb is over linear RGB with the reference's maximum as peak, the estimate\n\
+    clamped to the reference's range first; seconds is the reconstruction's wall time.\n\
+    The error image is |rec − full|·20 at pair L,V.")]
 pub struct Args {
     /// The fully measured material.
     pub full: PathBuf,
