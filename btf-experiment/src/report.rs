@@ -180,6 +180,14 @@ impl ExperimentReport {
             self.classes.first().map_or(0, |c| c.table2_k[1])
         );
         s.push_str(&self.table2_markdown());
+        if self.classes.iter().any(|c| {
+            c.abrdf_samplings
+                .iter()
+                .chain(&c.abtf_samplings)
+                .any(|r| r.strategy.ends_with("+ridge"))
+        }) {
+            s.push_str("\nA strategy marked `+ridge` in the list below had a rank-deficient `MU`, which the paper's pseudo-inverse refuses; its cell holds the cross-validated ridge reconstruction instead.\n");
+        }
         s.push_str("\nSample sets (pairs, distinct lights, distinct cameras, κ for the log Y basis):\n\n| class | model | strategy | pairs | lights | cameras | κ | PSNR dB |\n|---|---|---|---|---|---|---|---|\n");
         for c in &self.classes {
             for (model, list) in [("ABRDF", &c.abrdf_samplings), ("ABTF", &c.abtf_samplings)] {

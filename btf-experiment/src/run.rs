@@ -8,7 +8,9 @@ use btf_model::{
     ChannelModel, ClusterFitParams, ClusterModel, FitOutcome, Fitter, LinearModel, ModelKind,
     fit_cluster,
 };
-use btf_recon::{ChannelModels, ReconParams, channel_errors, evaluate, project_model11};
+use btf_recon::{
+    ChannelModels, CrossValidation, ReconParams, Solver, channel_errors, evaluate, project_model11,
+};
 use btf_sampling::{Budget, PairRows, SampleSet, StrategyParams, strategy_by_name};
 use btf_synth::{Class, ClassSource, MaterialSpec, SynthOptions};
 use serde::{Deserialize, Serialize};
@@ -226,12 +228,38 @@ fn reconstruct(
     set: SampleSet,
     progress: &dyn Progress,
 ) -> Result<Reconstructed> {
-    let (eval, btf) =
-        evaluate(&refs(models), test, &set.pairs, None, &ReconParams::default(), progress)?;
+    let mut strategy = set.strategy.clone();
+    let (eval, btf) = match evaluate(
+        &refs(models),
+        test,
+        &set.pairs,
+        None,
+        &ReconParams::default(),
+        progress,
+    ) {
+        Err(btf_recon::Error::RankDeficient { .. }) => {
+            // The paper's pseudo-inverse refuses a rank-deficient MU (it happens to a
+            // fixed pmap set on some seeds); the table then shows the cross-validated
+            // ridge solution instead, marked `+ridge`, rather than losing the class.
+            log::warn!(
+                "{strategy}: MU is rank-deficient; reconstructing with ridge (cross-validated λ)"
+            );
+            strategy.push_str("+ridge");
+            let params = ReconParams {
+                solver: Solver::RidgeCv(CrossValidation {
+                    seed: set.seed,
+                    ..CrossValidation::default()
+                }),
+                ..ReconParams::default()
+            };
+            evaluate(&refs(models), test, &set.pairs, None, &params, progress)?
+        }
+        other => other?,
+    };
     let cost = set.cost();
     Ok(Reconstructed {
         result: SamplingResult {
-            strategy: set.strategy.clone(),
+            strategy,
             pairs: cost.pairs,
             lights: cost.lights,
             views: cost.cameras,
