@@ -232,7 +232,7 @@ impl ExperimentReport {
         if !self.has_sweeps() {
             return s;
         }
-        s.push_str("## Sweeps\n\nAlgorithm 1 sample sets at budgets from `k/p²` (the fewest pairs a plain pseudo-inverse can use) to twice the parabolic map's; and the Table 1 basis sizes at the optimised sample set of Table 2. Log Y reconstruction error, %; `–` where `MU` was rank-deficient.\n\n");
+        s.push_str("## Sweeps\n\nAlgorithm 1 sample sets at budgets from `k/p²` (the fewest pairs a plain pseudo-inverse can use) to twice the parabolic map's; and the Table 1 basis sizes at the optimised sample set of Table 2. Log Y reconstruction error, %; `r` marks a rank-deficient `MU`, where the cross-validated ridge solution stands in for the pseudo-inverse.\n\n");
         for (title, pick) in [
             (
                 "Samples",
@@ -276,7 +276,10 @@ impl ExperimentReport {
                             .find(|p| {
                                 p.model == model && (if by_samples { p.pairs } else { p.k }) == col
                             })
-                            .map_or(String::new(), |p| p.log_y.map_or("–".into(), pct));
+                            .map_or(String::new(), |p| {
+                                let mark = if p.strategy.ends_with("+ridge") { "r" } else { "" };
+                                p.log_y.map_or("–".into(), |e| format!("{}{mark}", pct(e)))
+                            });
                         let _ = write!(s, " {cell} |");
                     }
                     s.push('\n');

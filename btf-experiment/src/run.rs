@@ -85,12 +85,12 @@ pub struct SweepPoint {
     pub k: usize,
     /// Direction pairs measured.
     pub pairs: usize,
-    /// Strategy of the sample set.
+    /// Strategy of the sample set; `+ridge` appended where `MU` was rank-deficient and the
+    /// cross-validated ridge solution stands in for the pseudo-inverse.
     pub strategy: String,
     /// κ of the sample set for the log Y basis used.
     pub kappa: f64,
-    /// Relative log Y reconstruction error; `None` if the reconstruction was refused (a
-    /// rank-deficient `MU`).
+    /// Relative log Y reconstruction error; `None` if the reconstruction failed.
     pub log_y: Option<f64>,
 }
 
@@ -141,7 +141,7 @@ pub fn sweep_budgets(lo: usize, hi: usize, count: usize) -> Vec<usize> {
     out
 }
 
-/// A reconstruction for a sweep; a refused one (rank-deficient `MU`) is recorded as `None`.
+/// A reconstruction for a sweep (a failed one is recorded as `None`).
 fn sweep_point(
     label: &str,
     models: &[ChannelModel; 3],
@@ -153,11 +153,11 @@ fn sweep_point(
     let n_lights = models[0].lights().len();
     let rows: Vec<usize> = set.pairs.iter().map(|&(l, v)| v * n_lights + l).collect();
     let kappa = PairRows::new(&models[0]).kappa_svd(&rows).unwrap_or(f64::INFINITY);
-    let log_y = match reconstruct(models, test, set, progress) {
-        Ok(rec) => Some(rec.result.reconstruction_error[0]),
+    let (log_y, strategy) = match reconstruct(models, test, set, progress) {
+        Ok(rec) => (Some(rec.result.reconstruction_error[0]), rec.result.strategy),
         Err(Error::Recon(e)) => {
             log::warn!("sweep {label} k={k} pairs={pairs}: {e}");
-            None
+            (None, strategy)
         }
         Err(e) => return Err(e),
     };
