@@ -161,14 +161,33 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
         if strategy == "product" {
             args.extend(["--lights", &side, "--views", &side]);
         }
-        eprintln!("{strategy} at {budget} pairs …");
-        let start = Instant::now();
-        let sample: Value = serde_json::from_str(&btf(root, &args)?)?;
-        let seconds = start.elapsed().as_secs_f64();
-        let eval: Value = serde_json::from_str(&btf(
-            root,
-            &["eval", "--model", &model, "--samples", &set, &full, "--json"],
-        )?)?;
+        // Each step's output is kept next to its set, so an interrupted run resumes.
+        let done = path(&format!("sets/{strategy}-{budget}.run.json"));
+        let previous = std::fs::read_to_string(&done)
+            .ok()
+            .and_then(|t| serde_json::from_str::<Value>(&t).ok());
+        let (sample, seconds, eval) = match previous {
+            Some(v) => {
+                (v["sample"].clone(), v["seconds"].as_f64().unwrap_or(f64::NAN), v["eval"].clone())
+            }
+            None => {
+                eprintln!("{strategy} at {budget} pairs …");
+                let start = Instant::now();
+                let sample: Value = serde_json::from_str(&btf(root, &args)?)?;
+                let seconds = start.elapsed().as_secs_f64();
+                let eval: Value = serde_json::from_str(&btf(
+                    root,
+                    &["eval", "--model", &model, "--samples", &set, &full, "--json"],
+                )?)?;
+                let record =
+                    serde_json::json!({ "sample": sample, "seconds": seconds, "eval": eval });
+                let tmp = format!("{done}.tmp");
+                std::fs::write(&tmp, record.to_string())
+                    .with_context(|| format!("writing {tmp}"))?;
+                std::fs::rename(&tmp, &done).with_context(|| format!("writing {done}"))?;
+                (sample, seconds, eval)
+            }
+        };
         rows.push(serde_json::json!({
             "strategy": strategy,
             "budget": budget,
