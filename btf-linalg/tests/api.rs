@@ -367,7 +367,9 @@ proptest! {
         let e2 = max_abs_diff(&pap, &p);
         let e3 = max_abs_diff(&ap, &ap.t().to_owned());
         let e4 = max_abs_diff(&pa, &pa.t().to_owned());
-        prop_assert!(e1 <= 4.0 * rel * norm, "A A⁺ A − A: {e1:e}");
+        // The check's own products round too: A·A⁺ has terms up to ‖A‖‖A⁺‖ = κ, so forming
+        // A A⁺ A in f64 adds up to rel·κ·‖A‖ (a 2×2 with κ ≈ 9000 showed 3·10⁻¹⁴ here).
+        prop_assert!(e1 <= 4.0 * rel * norm * (1.0 + kappa), "A A⁺ A − A: {e1:e}, κ = {kappa}");
         prop_assert!(e2 <= 4.0 * rel * kappa * norm_p, "A⁺ A A⁺ − A⁺: {e2:e}, κ = {kappa}");
         prop_assert!(e3 <= 4.0 * rel * kappa, "(A A⁺)ᵀ ≠ A A⁺: {e3:e}, κ = {kappa}");
         prop_assert!(e4 <= 4.0 * rel * kappa, "(A⁺ A)ᵀ ≠ A⁺ A: {e4:e}, κ = {kappa}");
