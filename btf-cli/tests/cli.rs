@@ -1,20 +1,13 @@
 //! End-to-end runs of the `btf` binary on files written by btf-io: stdout results, JSON
 //! field names, exit statuses, the one-line error, and a closed stdout.
 
+mod common;
+use common::{btf, ok};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 
 use btf_io::{Btf, Crop, Format, Limits, ReadOptions, Sampling, WriteOptions};
-
-fn btf(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_btf")).args(args).output().expect("the binary runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = btf(args);
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).unwrap()
-}
 
 /// A small RGB BTF (5×4 texels, 7 lights, 4 views) with smooth positive values.
 fn sample(dir: &Path) -> (Btf, PathBuf) {

@@ -1,21 +1,13 @@
 //! `btf convert … --format exr-dir`, exr-dir and UBO2003 zips as `convert` input, and
 //! `btf texture … -o OUT.exr`, end to end through the binary.
 
+mod common;
+use common::{btf, ok};
+
 use std::io::Write;
 use std::path::Path;
-use std::process::{Command, Output};
 
 use btf_io::{Btf, Format, Limits, ReadOptions, Sampling, WriteOptions};
-
-fn btf(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_btf")).args(args).output().expect("the binary runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = btf(args);
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).unwrap()
-}
 
 /// 6×4 texels (non-square), 7 lights, 4 views, smooth positive values; written as BDI
 /// (f16 values, so the file's values are what every later step must reproduce).

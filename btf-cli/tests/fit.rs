@@ -2,18 +2,10 @@
 //! a sharded fit (one `--material` job per member, then `--merge`) writes the same model
 //! file as the one-process fit, byte for byte.
 
+mod common;
+use common::{btf, ok};
+
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn btf(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_btf")).args(args).output().expect("the binary runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = btf(args);
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).unwrap()
-}
 
 const TOY: [&str; 12] = [
     "--class",

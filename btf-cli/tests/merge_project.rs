@@ -1,22 +1,14 @@
 //! `btf project`, `btf merge` and `btf fit-material` end to end at a toy size, the
 //! projection error checked against a direct computation of `‖B − U Uᵀ B‖_F / ‖B‖_F`.
 
+mod common;
+use common::{btf, ok};
+
 use std::path::Path;
-use std::process::{Command, Output};
 
 use btf_color::ModelChannel;
 use btf_model::{ClusterModel, LinearModel};
 use ndarray::{ArrayView2, ShapeBuilder};
-
-fn btf(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_btf")).args(args).output().expect("the binary runs")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = btf(args);
-    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).unwrap()
-}
 
 /// `btf fit` of an ABRDF model of gravel at 9×9 texels on 13 directions.
 fn fit(members: &str, k: &str, output: &str) {

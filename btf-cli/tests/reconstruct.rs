@@ -1,18 +1,9 @@
 //! `btf measure`, `btf reconstruct` and `btf eval` end to end on a tiny fitted model.
 
+mod common;
+use common::{btf, ok};
+
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn btf(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_btf")).args(args).output().expect("the binary runs")
-}
-
-#[track_caller]
-fn ok(args: &[&str]) -> String {
-    let out = btf(args);
-    assert!(out.status.success(), "btf {args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).unwrap()
-}
 
 fn p(dir: &Path, name: &str) -> String {
     dir.join(name).display().to_string()

@@ -1,14 +1,12 @@
 //! `btf render` end to end: a database material written as BDI, rendered to PNG and EXR.
 
+mod common;
+use common::btf;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use btf_io::{Format, NoProgress, Sampling, WriteOptions};
 use btf_synth::{Class, MaterialSpec, SynthOptions};
-
-fn btf(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_btf")).args(args).output().expect("the binary runs")
-}
 
 /// A 16×16 leather of the built-in database at the 81-direction UBO2003 sampling (20 MB).
 fn leather(dir: &Path) -> PathBuf {

@@ -1,16 +1,14 @@
 //! `btf sample` and `btf plot-samples` end to end on a small saved model.
 
+mod common;
+use common::btf;
+
 use std::path::Path;
-use std::process::{Command, Output};
 
 use btf_color::ModelChannel;
 use btf_io::Sampling;
 use btf_model::{ChannelModel, ClusterModel, ModelKind};
 use ndarray::{Array1, Array2, ShapeBuilder};
-
-fn btf(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_btf")).args(args).output().expect("the binary runs")
-}
 
 /// Orthonormal columns by modified Gram–Schmidt of a deterministic pseudo-random matrix.
 fn basis(rows: usize, k: usize, seed: u64) -> Array2<f32> {
