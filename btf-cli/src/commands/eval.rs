@@ -4,15 +4,13 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, bail};
-use btf_io::ReadOptions;
-use btf_model::ClusterModel;
+use anyhow::bail;
 use btf_recon::{DEFAULT_BATCH_BYTES, Noise, ReconParams, difference_image, evaluate, write_png};
 use btf_sampling::SampleSetFile;
 
 use super::measure::parse_noise;
 use super::reconstruct::{Ridge, channel_refs, parse_ridge, solver};
-use super::{emit, emit_json};
+use super::{emit, emit_json, load_model, read_full};
 use crate::progress::Bars;
 
 /// Parses `L,V` (light and view indices).
@@ -72,11 +70,9 @@ pub struct Args {
 
 /// Runs `btf eval`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let model = ClusterModel::load(&args.model)
-        .with_context(|| format!("loading {}", args.model.display()))?;
+    let model = load_model(&args.model)?;
     let bars = Bars::new();
-    let mut full = btf_io::read_with(&args.full, &ReadOptions::default(), &bars)
-        .with_context(|| format!("reading {}", args.full.display()))?;
+    let mut full = read_full(&args.full, &bars)?;
     if full.is_model11() {
         full.decode_model11()?;
     }

@@ -3,8 +3,8 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, bail};
-use btf_io::{ExrDirOptions, ExrPixel, ReadOptions};
+use anyhow::bail;
+use btf_io::{ExrDirOptions, ExrPixel};
 use btf_recon::{Measurement, Noise};
 use btf_sampling::SampleSetFile;
 
@@ -60,8 +60,7 @@ pub fn parse_noise(s: &str) -> Result<(f64, f64), String> {
 /// Runs `btf measure`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let bars = Bars::new();
-    let mut btf = btf_io::read_with(&args.full, &ReadOptions::default(), &bars)
-        .with_context(|| format!("reading {}", args.full.display()))?;
+    let mut btf = super::read_full(&args.full, &bars)?;
     if btf.is_model11() {
         btf.decode_model11()?;
     }

@@ -40,10 +40,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                     dir.display()
                 );
             }
-            let models = inputs
-                .iter()
-                .map(|p| ClusterModel::load(p).with_context(|| format!("loading {}", p.display())))
-                .collect::<anyhow::Result<Vec<_>>>()?;
+            let models =
+                inputs.iter().map(|p| super::load_model(p)).collect::<anyhow::Result<Vec<_>>>()?;
             ClusterModel::merge(&models, keep.unwrap_or(2048)).context("merging the models")?
         }
     };

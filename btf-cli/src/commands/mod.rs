@@ -32,6 +32,20 @@ pub fn emit(text: &str) -> anyhow::Result<()> {
     out.flush().context("writing to stdout")
 }
 
+/// Loads a cluster model file, the error naming the file.
+pub fn load_model(path: &std::path::Path) -> anyhow::Result<btf_model::ClusterModel> {
+    btf_model::ClusterModel::load(path).with_context(|| format!("loading {}", path.display()))
+}
+
+/// Reads a whole BTF file with progress, the error naming the file.
+pub fn read_full(
+    path: &std::path::Path,
+    progress: &dyn btf_io::Progress,
+) -> anyhow::Result<btf_io::Btf> {
+    btf_io::read_with(path, &btf_io::ReadOptions::default(), progress)
+        .with_context(|| format!("reading {}", path.display()))
+}
+
 /// Pretty JSON on stdout, with a final newline.
 pub fn emit_json(value: &serde_json::Value) -> anyhow::Result<()> {
     let mut text = serde_json::to_string_pretty(value)?;

@@ -4,12 +4,10 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use btf_io::ReadOptions;
-use btf_model::ClusterModel;
 use btf_recon::{DEFAULT_BATCH_BYTES, channel_errors, project_model11};
 
 use super::reconstruct::channel_refs;
-use super::{emit, emit_json};
+use super::{emit, emit_json, load_model, read_full};
 use crate::progress::Bars;
 
 /// Relative projection error of a material in a model, per channel.
@@ -33,11 +31,9 @@ pub struct Args {
 
 /// Runs `btf project`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let model = ClusterModel::load(&args.model)
-        .with_context(|| format!("loading {}", args.model.display()))?;
+    let model = load_model(&args.model)?;
     let bars = Bars::new();
-    let mut full = btf_io::read_with(&args.full, &ReadOptions::default(), &bars)
-        .with_context(|| format!("reading {}", args.full.display()))?;
+    let mut full = read_full(&args.full, &bars)?;
     if !full.is_model11() {
         full.encode_model11()?;
     }

@@ -146,10 +146,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         (None, Some(dir)) => model_files(dir)?,
         (None, None) => bail!("--model or --models is required"),
     };
-    let models: Vec<ClusterModel> = files
-        .iter()
-        .map(|f| ClusterModel::load(f).with_context(|| format!("loading {}", f.display())))
-        .collect::<anyhow::Result<_>>()?;
+    let models: Vec<ClusterModel> =
+        files.iter().map(|f| super::load_model(f)).collect::<anyhow::Result<_>>()?;
     let first = &models[0];
     let (lights, views) = (first.info().lights.clone(), first.info().views.clone());
     for (m, f) in models.iter().zip(&files) {
