@@ -147,12 +147,19 @@ fn sweep_point(
     models: &[ChannelModel; 3],
     test: &Btf,
     set: SampleSet,
+    chosen_for_this_basis: bool,
     progress: &dyn Progress,
 ) -> Result<SweepPoint> {
     let (k, pairs, strategy) = (models[0].components(), set.pairs.len(), set.strategy.clone());
-    let n_lights = models[0].lights().len();
-    let rows: Vec<usize> = set.pairs.iter().map(|&(l, v)| v * n_lights + l).collect();
-    let kappa = PairRows::new(&models[0]).kappa_svd(&rows).unwrap_or(f64::INFINITY);
+    // A set chosen for this very basis carries its κ; only a truncated basis needs it anew
+    // (PairRows copies the basis, 1.7 GB at the paper's ABTF size).
+    let kappa = if set.kappa.is_finite() && chosen_for_this_basis {
+        set.kappa
+    } else {
+        let n_lights = models[0].lights().len();
+        let rows: Vec<usize> = set.pairs.iter().map(|&(l, v)| v * n_lights + l).collect();
+        PairRows::new(&models[0]).kappa_svd(&rows).unwrap_or(f64::INFINITY)
+    };
     let (log_y, strategy) = match reconstruct(models, test, set, progress) {
         Ok(rec) => (Some(rec.result.reconstruction_error[0]), rec.result.strategy),
         Err(Error::Recon(e)) => {
@@ -388,12 +395,18 @@ pub fn run_class(
                         preset.seed,
                         progress,
                     )?;
-                    sweep_samples.push(sweep_point(label, models, &test, set, progress)?);
+                    sweep_samples.push(sweep_point(label, models, &test, set, true, progress)?);
                 }
                 let Some(set) = done.get(1).and_then(|r| r.set.clone()) else { continue };
                 for &k in sizes.iter().filter(|&&k| k <= log_y.components()) {
-                    let point =
-                        sweep_point(label, &truncated(full, k), &test, set.clone(), progress)?;
+                    let point = sweep_point(
+                        label,
+                        &truncated(full, k),
+                        &test,
+                        set.clone(),
+                        false,
+                        progress,
+                    )?;
                     sweep_basis.push(point);
                 }
             }
