@@ -246,11 +246,108 @@ pub fn orthonormalize<T: Real>(a: ArrayView2<'_, T>) -> Array2<T> {
     if m.min(n) == 0 {
         return Array2::zeros((m, 0).f());
     }
-    if !is_f64::<T>() {
-        return from_f64_matrix(&orthonormalize(to_f64_matrix(a).view()));
+    if m >= CHOLESKY_QR_MIN_ASPECT * n {
+        if let Some(q) = cholesky_qr(to_f64_matrix(a), Passes::UntilOrthonormal) {
+            return from_f64_matrix(&q);
+        }
     }
+    if !is_f64::<T>() {
+        return from_f64_matrix(&householder_q(to_f64_matrix(a).view()));
+    }
+    householder_q(a)
+}
+
+/// A basis of the columns of `a` that is well conditioned rather than orthonormal: one
+/// CholeskyQR pass, `κ(Q)² ≈ 1 + O(ε·κ(a)²)` with ε of f64, for the intermediate steps
+/// of an iteration that only needs the basis to keep small directions from being lost
+/// to rounding (the power iterations of the randomized SVD; scikit-learn uses LU there).
+/// Falls back to [`orthonormalize`] wherever that does not take CholeskyQR.
+pub(crate) fn well_conditioned_basis<T: Real>(a: ArrayView2<'_, T>) -> Array2<T> {
+    let (m, n) = a.dim();
+    if n > 0 && m >= CHOLESKY_QR_MIN_ASPECT * n {
+        if let Some(q) = cholesky_qr(to_f64_matrix(a), Passes::One) {
+            return from_f64_matrix(&q);
+        }
+    }
+    orthonormalize(a)
+}
+
+/// How many CholeskyQR passes [`cholesky_qr`] makes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Passes {
+    /// One: a well-conditioned basis.
+    One,
+    /// Until orthonormal to rounding (two, at most three).
+    UntilOrthonormal,
+}
+
+/// Q of the Householder QR of `a` (`min(m, n) > 0`).
+fn householder_q<T: Real>(a: ArrayView2<'_, T>) -> Array2<T> {
     let (work, coeff) = householder_qr(a);
     thin_q(work, &coeff)
+}
+
+/// [`orthonormalize`] tries [`cholesky_qr`] first on matrices at least this many times
+/// taller than wide: there its two Gram products and two triangular solves run at GEMM
+/// speed, 3–5× faster than Householder QR (`examples/rsvd_steps.rs`: 59049×220 in
+/// 0.84 s by Householder in f64); on squarer matrices the Householder cost is small.
+const CHOLESKY_QR_MIN_ASPECT: usize = 8;
+
+/// CholeskyQR2 (Fukaya, Nakatsukasa, Yanagisawa & Yamamoto 2014) in f64: `G = YᵀY`,
+/// `G = LLᵀ`, `Y ← Y·L⁻ᵀ`, repeated until the Gram matrix of the current `Y` is within
+/// 0.5 of the identity, after which one more pass leaves it orthonormal to
+/// `O(ε·κ(Y)²) = O(ε)` — two passes in all when `κ(Y) ≲ ε^{-1/2} ≈ 10⁸`, three at most.
+///
+/// Like Householder QR it keeps the nested column spans (`L` is triangular, with a
+/// positive diagonal), so the columns of the result span those of `Y`. Returns `None`
+/// when a Cholesky factorization breaks down (numerically rank-deficient `Y`, NaN) or
+/// three passes do not reach the identity; the caller then uses Householder QR.
+/// [`Passes::One`] stops after the first pass.
+fn cholesky_qr(mut y: Array2<f64>, passes: Passes) -> Option<Array2<f64>> {
+    use faer::linalg::cholesky::llt::factor::{
+        LltRegularization, cholesky_in_place, cholesky_in_place_scratch,
+    };
+    use faer::linalg::matmul::triangular::{BlockStructure, matmul};
+    use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
+    const MAX_PASSES: usize = 3;
+    let n = y.ncols();
+    let par = par();
+    let mut gram = faer::Mat::<f64>::zeros(n, n);
+    let req = cholesky_in_place_scratch::<f64>(n, par, Default::default());
+    let mut buf = MemBuffer::new(req);
+    for pass in 0..MAX_PASSES {
+        let yr = mat_ref(y.view());
+        matmul(
+            gram.as_mut(),
+            BlockStructure::TriangularLower,
+            faer::Accum::Replace,
+            yr.transpose(),
+            BlockStructure::Rectangular,
+            yr,
+            BlockStructure::Rectangular,
+            1.0,
+            par,
+        );
+        let deviation = (0..n)
+            .flat_map(|j| (j..n).map(move |i| (i, j)))
+            .map(|(i, j)| (gram[(i, j)] - f64::from(u8::from(i == j))).abs())
+            .fold(0.0, f64::max);
+        let last = passes == Passes::One || (pass > 0 && deviation < 0.5);
+        cholesky_in_place(
+            gram.as_mut(),
+            LltRegularization::default(),
+            par,
+            MemStack::new(&mut buf),
+            Default::default(),
+        )
+        .ok()?;
+        // Y·L⁻ᵀ, solved as L·(Yᵀ)_new = Yᵀ on the transposed view.
+        solve_lower_triangular_in_place(gram.as_ref(), mat_mut(y.view_mut()).transpose_mut(), par);
+        if last {
+            return Some(y);
+        }
+    }
+    None
 }
 
 /// Blocked Householder QR of a column-major copy of `a` (faer's `qr_in_place`): returns

@@ -2,7 +2,7 @@
 
 use ndarray::{Array2, ArrayView2, ShapeBuilder, s};
 
-use crate::decomp::{ThinSvd, orthonormalize, thin_svd};
+use crate::decomp::{ThinSvd, orthonormalize, thin_svd, well_conditioned_basis};
 use crate::gemm::matmul;
 use crate::real::check_finite;
 use crate::{Error, Real, Result};
@@ -14,8 +14,9 @@ use crate::{Error, Real, Result};
 ///    (same seed, same result on every machine, up to thread-dependent rounding of the
 ///    products);
 /// 2. `Q = orth(A·Ω)`, then `power_iters` times `Q = orth(A · orth(Aᵀ·Q))` (each
-///    product re-orthonormalized, which keeps small singular values from being lost to
-///    rounding);
+///    product re-normalized, which keeps small singular values from being lost to
+///    rounding: the tall `A·Z` by one CholeskyQR pass to a well-conditioned basis, the
+///    last of them and every `Aᵀ·Q` to an orthonormal one);
 /// 3. `B = Qᵀ·A` (l×n), thin SVD `B = Ũ Σ Vᵀ`, `U = Q·Ũ`, truncated to `k`.
 ///
 /// If `A` has exact rank ≤ `k` the result is exact up to rounding. Otherwise the error
@@ -62,10 +63,19 @@ pub fn truncated_svd_randomized<T: Real>(
     }
     let mut rng = SplitMix64::new(seed);
     let omega = Array2::<T>::from_shape_simple_fn((n, l).f(), || T::from_f64(rng.gaussian()));
-    let mut q = orthonormalize(matmul(a, omega.view()).view());
-    for _ in 0..power_iters {
+    // A·Z for the tall m×l products, computed as (Zᵀ·Aᵀ)ᵀ: faer's GEMM runs ~1.5×
+    // faster writing a short wide output than a tall narrow one (examples/rsvd_steps.rs),
+    // and the bases below take any strides.
+    let tall = |z: ArrayView2<'_, T>| matmul(z.t(), a.t()).reversed_axes();
+    // Between the power iterations a well-conditioned basis of A·Z is enough (the span is
+    // what matters); the last one, which B = QᵀA uses, is orthonormal.
+    let basis = |y: Array2<T>, last: bool| {
+        if last { orthonormalize(y.view()) } else { well_conditioned_basis(y.view()) }
+    };
+    let mut q = basis(tall(omega.view()), power_iters == 0);
+    for iteration in 0..power_iters {
         let z = orthonormalize(matmul(a.t(), q.view()).view());
-        q = orthonormalize(matmul(a, z.view()).view());
+        q = basis(tall(z.view()), iteration + 1 == power_iters);
     }
     let b = matmul(q.t(), a);
     let small = thin_svd(b.view()).map_err(|e| match e {

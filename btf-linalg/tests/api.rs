@@ -253,9 +253,20 @@ fn check_qr<T: Real>(a64: &Array2<f64>) -> Result<(), TestCaseError> {
     let err = max_abs_diff(&naive(q.view(), r.view()), &a64);
     prop_assert!(err <= C * dim * eps * fro(&a64), "‖QR − A‖ = {err:e}");
     prop_assert!(orth_defect(&q) <= C * dim * eps, "QᵀQ − I = {:e}", orth_defect(&q));
-    // orthonormalize returns the same Q.
-    let q2 = to64(orthonormalize(a.view()).view());
-    prop_assert!(max_abs_diff(&q, &q2) == 0.0);
+    check_orthonormalize(&a64, to64(orthonormalize(a.view()).view()), eps)
+}
+
+/// `q` from `orthonormalize(a)`: orthonormal, and it spans `a`'s columns:
+/// `‖A − QQᵀA‖ = ‖(I − QQᵀ)(A − QR)‖ ≤ ‖A − QR‖`, the backward error of Householder QR
+/// and of CholeskyQR2 alike (Yamamoto et al. 2015), so the same `C·dim·ε·‖A‖_F` bound.
+fn check_orthonormalize(a64: &Array2<f64>, q: Array2<f64>, eps: f64) -> Result<(), TestCaseError> {
+    let (m, n) = a64.dim();
+    let dim = m.max(n) as f64;
+    prop_assert_eq!(q.dim(), (m, m.min(n)));
+    prop_assert!(orth_defect(&q) <= C * dim * eps, "QᵀQ − I = {:e}", orth_defect(&q));
+    let residual = a64 - &naive(q.view(), naive(q.t(), a64.view()).view());
+    let err = max_abs_diff(&residual, &Array2::zeros((m, n)));
+    prop_assert!(err <= C * dim * eps * fro(a64), "‖A − QQᵀA‖ = {err:e}");
     Ok(())
 }
 
@@ -266,12 +277,59 @@ proptest! {
     #[test]
     fn qr_f32(a in matrix(20)) { check_qr::<f32>(&a)?; }
 
+    /// Tall matrices (8 to 40 times taller than wide), where `orthonormalize` takes
+    /// CholeskyQR2: same properties as Householder's Q.
+    #[test]
+    fn orthonormalize_tall_f64(a in (1usize..=5).prop_flat_map(|n| (8 * n..=40 * n, Just(n)))
+        .prop_flat_map(|(m, n)| entries(m, n))) {
+        check_orthonormalize(&a, orthonormalize(a.view()), f64::EPSILON)?;
+    }
+
+    #[test]
+    fn orthonormalize_tall_f32(a in (1usize..=5).prop_flat_map(|n| (8 * n..=40 * n, Just(n)))
+        .prop_flat_map(|(m, n)| entries(m, n))) {
+        let a: Array2<f32> = from64(&a);
+        let a64 = to64(a.view());
+        check_orthonormalize(&a64, to64(orthonormalize(a.view()).view()), f64::from(f32::EPSILON))?;
+    }
+
     #[test]
     fn orthonormalize_rank_deficient_is_still_orthonormal(k in known_rank(20, false)) {
         let (m, n) = k.a.dim();
         let q = orthonormalize(k.a.view());
         prop_assert!(orth_defect(&q) <= C * m.max(n) as f64 * f64::EPSILON);
     }
+}
+
+/// A tall matrix with graded columns, `κ ≈ 10^{2·(n−1)}` up to `10¹²`: CholeskyQR2's
+/// first Gram matrix (κ² = 10²⁴) is beyond f64, so `orthonormalize` must reach the
+/// Householder result by its fallback; and with exactly dependent or zero columns
+/// (Cholesky breaks down) it must still return an orthonormal basis of the span.
+#[test]
+fn orthonormalize_tall_ill_conditioned_and_rank_deficient() {
+    let (m, n) = (3000, 7);
+    let g = Array2::<f64>::from_shape_fn((m, n).f(), |(i, j)| {
+        let h = (i.wrapping_mul(2654435761) ^ j.wrapping_mul(40503)) % 1000;
+        (h as f64 / 500.0 - 1.0) * 100f64.powi(-(j as i32))
+    });
+    let check = |a: &Array2<f64>, rank: usize| {
+        let q = orthonormalize(a.view());
+        assert!(orth_defect(&q) <= C * m as f64 * f64::EPSILON, "{:e}", orth_defect(&q));
+        let residual = a - &naive(q.view(), naive(q.t(), a.view()).view());
+        assert!(fro(&residual) <= C * m as f64 * f64::EPSILON * fro(a));
+        // The first `rank` columns are nested like Householder's (up to sign).
+        let (hq, _) = thin_qr(a.view()).unwrap();
+        for j in 0..rank {
+            let dot: f64 = q.column(j).dot(&hq.column(j));
+            assert!((dot.abs() - 1.0).abs() < 1e-6, "column {j}: |q·q_householder| = {dot}");
+        }
+    };
+    check(&g, 3);
+    let mut deficient = g.clone();
+    deficient.column_mut(3).fill(0.0);
+    let c1 = deficient.column(1).to_owned();
+    deficient.column_mut(5).assign(&c1);
+    check(&deficient, 3);
 }
 
 // ---------------------------------------------------------------- symmetric eigen

@@ -228,7 +228,7 @@ fn main() {
         "k": args.k,
         "oversample": args.oversample,
         "power_iterations": args.iterations,
-        "normalizer": "QR after every product",
+        "normalizer": "CholeskyQR (f64): one pass between power iterations, orthonormal at the end",
         "rayon_threads": std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "all".into()),
         "matrix": args.matrix.display().to_string(),
         "matrix_generated": generated,
