@@ -38,6 +38,15 @@ fn main() {
             println!("{name:<28} {best:8.3} s");
         }
     };
+    if std::env::var_os("RSVD_ONLY").is_some() {
+        // For a profiler: only the whole randomized SVD, five times.
+        for _ in 0..5 {
+            let t = Instant::now();
+            drop(btf_linalg::truncated_svd_randomized(a.view(), l - 20, 20, 3, 1).unwrap());
+            println!("truncated_svd_randomized {:.3} s", t.elapsed().as_secs_f64());
+        }
+        return;
+    }
     let prod = 2.0 * (m * n * l) as f64;
     let y = matmul(a.view(), omega.view());
     let q = orthonormalize(y.view());
@@ -61,5 +70,8 @@ fn main() {
     let b = matmul(q.t(), a.view());
     time("thin_svd l×n", 0.0, &mut || drop(thin_svd(b.view()).unwrap()));
     let w = thin_svd(b.view()).unwrap();
+    time("truncated_svd_randomized", 0.0, &mut || {
+        drop(btf_linalg::truncated_svd_randomized(a.view(), l - 20, 20, 3, 1).unwrap())
+    });
     time("Q·W (m×l·l×l)", 2.0 * (m * l * l) as f64, &mut || drop(matmul(q.view(), w.u.view())));
 }

@@ -63,11 +63,20 @@ fn is_f64<T: Real>() -> bool {
     std::any::TypeId::of::<T>() == std::any::TypeId::of::<f64>()
 }
 
-/// A column-major f64 copy.
+/// An f64 copy, in `a`'s memory order if it is contiguous (a straight pass), else
+/// column-major.
 fn to_f64_matrix<T: Real>(a: ArrayView2<'_, T>) -> Array2<f64> {
+    if a.as_slice_memory_order().is_some() {
+        return a.mapv(|v| v.to_f64());
+    }
     let mut out = Array2::<f64>::zeros(a.dim().f());
     out.zip_mut_with(&a, |o, &v| *o = v.to_f64());
     out
+}
+
+/// A copy rounded to `T`, in `a`'s memory order (for results whose layout is free).
+fn from_f64_same_order<T: Real>(a: &Array2<f64>) -> Array2<T> {
+    a.mapv(T::from_f64)
 }
 
 /// A column-major copy rounded to `T`.
@@ -257,16 +266,28 @@ pub fn orthonormalize<T: Real>(a: ArrayView2<'_, T>) -> Array2<T> {
     householder_q(a)
 }
 
-/// A basis of the columns of `a` that is well conditioned rather than orthonormal: one
-/// CholeskyQR pass, `κ(Q)² ≈ 1 + O(ε·κ(a)²)` with ε of f64, for the intermediate steps
-/// of an iteration that only needs the basis to keep small directions from being lost
-/// to rounding (the power iterations of the randomized SVD; scikit-learn uses LU there).
-/// Falls back to [`orthonormalize`] wherever that does not take CholeskyQR.
-pub(crate) fn well_conditioned_basis<T: Real>(a: ArrayView2<'_, T>) -> Array2<T> {
+/// A basis of the columns of `a` that is well conditioned rather than orthonormal.
+///
+/// For the intermediate steps of an iteration that only needs its basis to keep small
+/// directions from being lost to rounding (power and subspace iterations; scikit-learn
+/// uses LU there): on a matrix at least 8 times taller than wide, one CholeskyQR pass in
+/// f64, `Q = a·R⁻¹` with `QᵀQ = I + O(ε·κ(a)²)` (ε of f64), half the cost of
+/// [`orthonormalize`]; otherwise, or if the Cholesky factorization breaks down,
+/// [`orthonormalize`] itself. The columns span those of `a` (full column rank) and keep
+/// its nested spans. The result is column-major, or row-major if `a` is (the layout is
+/// the caller's choice here). No finiteness check: NaN in, NaN out.
+///
+/// ```
+/// let a = ndarray::Array2::from_shape_fn((80, 3), |(i, j)| ((i * (j + 2)) % 7) as f64 + 1.0);
+/// let q = btf_linalg::well_conditioned_basis(a.view());
+/// let g = btf_linalg::matmul(q.t(), q.view());
+/// assert!((btf_linalg::condition_number(g.view()).unwrap() - 1.0).abs() < 1e-6);
+/// ```
+pub fn well_conditioned_basis<T: Real>(a: ArrayView2<'_, T>) -> Array2<T> {
     let (m, n) = a.dim();
     if n > 0 && m >= CHOLESKY_QR_MIN_ASPECT * n {
         if let Some(q) = cholesky_qr(to_f64_matrix(a), Passes::One) {
-            return from_f64_matrix(&q);
+            return from_f64_same_order(&q);
         }
     }
     orthonormalize(a)

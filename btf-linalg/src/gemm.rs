@@ -22,6 +22,28 @@ pub fn matmul<T: Real>(a: ArrayView2<'_, T>, b: ArrayView2<'_, T>) -> Array2<T> 
     c
 }
 
+/// `a · b` for a tall, narrow result (data · basis), in whichever layout faer's GEMM
+/// writes faster: column-major below [`TALL_ROW_MAJOR_FROM`] rows, row-major (standard
+/// layout) from there. Every function of this crate takes either.
+///
+/// Measured on 2 cores (`examples/rsvd_steps.rs`, m×1764 · 1764×220): column-major
+/// 0.040 s against 0.054 s at m = 8192, even at 20000, row-major 0.23 s against 0.34 s
+/// at m = 59049.
+///
+/// # Panics
+/// If `a.ncols() != b.nrows()`.
+#[track_caller]
+pub fn matmul_tall<T: Real>(a: ArrayView2<'_, T>, b: ArrayView2<'_, T>) -> Array2<T> {
+    if a.nrows() >= TALL_ROW_MAJOR_FROM {
+        matmul(b.t(), a.t()).reversed_axes()
+    } else {
+        matmul(a, b)
+    }
+}
+
+/// Rows from which [`matmul_tall`] writes its result row-major.
+pub const TALL_ROW_MAJOR_FROM: usize = 20_000;
+
 /// `c ← alpha · a · b + beta · c`, in place, any strides.
 ///
 /// As in BLAS, when `beta == 0` the old contents of `c` are not read (a NaN there does

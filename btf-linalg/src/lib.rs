@@ -39,10 +39,10 @@ mod view;
 
 pub use decomp::{
     ThinSvd, condition_number, orthonormalize, singular_values, symmetric_eigen,
-    symmetric_eigenvalues, thin_qr, thin_svd,
+    symmetric_eigenvalues, thin_qr, thin_svd, well_conditioned_basis,
 };
 pub use error::{Error, Result};
-pub use gemm::{matmul, matmul_into};
+pub use gemm::{TALL_ROW_MAJOR_FROM, matmul, matmul_into, matmul_tall};
 pub use randomized::truncated_svd_randomized;
 pub use real::Real;
 pub use solve::{pseudo_inverse, solve_least_squares};

@@ -3,7 +3,7 @@
 use ndarray::{Array2, ArrayView2, ShapeBuilder, s};
 
 use crate::decomp::{ThinSvd, orthonormalize, thin_svd, well_conditioned_basis};
-use crate::gemm::matmul;
+use crate::gemm::{matmul, matmul_tall};
 use crate::real::check_finite;
 use crate::{Error, Real, Result};
 
@@ -63,10 +63,8 @@ pub fn truncated_svd_randomized<T: Real>(
     }
     let mut rng = SplitMix64::new(seed);
     let omega = Array2::<T>::from_shape_simple_fn((n, l).f(), || T::from_f64(rng.gaussian()));
-    // A·Z for the tall m×l products, computed as (Zᵀ·Aᵀ)ᵀ: faer's GEMM runs ~1.5×
-    // faster writing a short wide output than a tall narrow one (examples/rsvd_steps.rs),
-    // and the bases below take any strides.
-    let tall = |z: ArrayView2<'_, T>| matmul(z.t(), a.t()).reversed_axes();
+    // The tall m×l products A·Z in faer's faster layout for their shape.
+    let tall = |z: ArrayView2<'_, T>| matmul_tall(a, z);
     // Between the power iterations a well-conditioned basis of A·Z is enough (the span is
     // what matters); the last one, which B = QᵀA uses, is orthonormal.
     let basis = |y: Array2<T>, last: bool| {

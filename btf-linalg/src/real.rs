@@ -75,8 +75,31 @@ impl Real for f64 {
 ///
 /// `what` names the operation and argument for the error message.
 pub(crate) fn check_finite<T: Real>(a: &ArrayView2<'_, T>, what: &'static str) -> Result<f64> {
+    // Fast path over contiguous memory: eight independent f64 sums, which the compiler
+    // vectorises (one serial sum runs at an add's latency, ~1 GB/s: 3 % of a randomized
+    // SVD). A NaN or ∞ anywhere makes the sum non-finite; only then is it located.
+    if let Some(values) = a.as_slice_memory_order() {
+        let mut lanes = [0.0f64; 8];
+        let mut chunks = values.chunks_exact(8);
+        for chunk in &mut chunks {
+            for (lane, &x) in lanes.iter_mut().zip(chunk) {
+                let x = x.to_f64();
+                *lane += x * x;
+            }
+        }
+        for (lane, &x) in lanes.iter_mut().zip(chunks.remainder()) {
+            let x = x.to_f64();
+            *lane += x * x;
+        }
+        let sum_sq: f64 = lanes.iter().sum();
+        if sum_sq.is_finite() {
+            return Ok(sum_sq.sqrt());
+        }
+        // Not finite: a NaN/∞ entry, or finite entries whose squares overflow f64
+        // (|x| > 1e154, only possible for f64 input); the slow path tells them apart.
+    }
     let mut sum_sq = 0.0f64;
-    // Iterate column by column so the common column-major case walks memory in order.
+    // Column by column, so the common column-major case walks memory in order.
     for (col, column) in a.columns().into_iter().enumerate() {
         for (row, &x) in column.iter().enumerate() {
             if !x.finite() {

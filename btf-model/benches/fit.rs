@@ -1,6 +1,6 @@
 //! Fitting benchmarks: EM-PCA vs randomized vs exact SVD on a per-material data matrix
 //! scaled to this machine (the paper's 205209×1764 ABTF matrix with the row count cut to
-//! 4096, and a quarter-size problem), the backend GEMM at the same shapes for reference
+//! 59049 and to 4096, and a quarter-size problem), the backend GEMM at the same shapes for reference
 //! (throughput in elements = flops, so criterion prints GFLOP/s), and the eigenspace merge.
 //!
 //! Group `dfmf_fit` (issue 4): [`fit_material`] of one DFMF material from its file, the
@@ -30,8 +30,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-/// (rows, columns, components).
-const SIZES: [(usize, usize, usize); 2] = [(1024, 441, 50), (4096, 1764, 200)];
+/// (rows, columns, components): two small problems, and the ABTF shape of the UBO2003
+/// 81-direction sampling (`9·81² = 59049` rows) with the paper's 1764 patches per
+/// material and 200 components (the paper's 205209 rows are the 151-direction dome's).
+const SIZES: [(usize, usize, usize); 3] = [(1024, 441, 50), (4096, 1764, 200), (59049, 1764, 200)];
 
 /// A seeded `n×m` matrix with a BTF-like spectrum: one dominant component (the data are
 /// not centred, method.md §3) and a slowly decaying power law, `σ₀ = 30`,
@@ -113,9 +115,11 @@ fn accuracy_table(d: &Array2<f32>, k: usize) {
     let total: f64 = s.iter().map(|x| x * x).sum();
     let best = (s.iter().skip(k).map(|x| x * x).sum::<f64>() / total).sqrt();
     let b = data(m, k, 3);
+    // The GEMM at its best: the faster of the two output layouts (D·B and (BᵀDᵀ)ᵀ).
     let gemm = || {
         let (t, _) = best_of(5, || btf_linalg::matmul(d.view(), b.view()));
-        2.0 * (n * m * k) as f64 / t / 1e9
+        let (t_row, _) = best_of(5, || btf_linalg::matmul(b.t(), d.t()));
+        2.0 * (n * m * k) as f64 / t.min(t_row) / 1e9
     };
     eprintln!("accuracy {n}×{m} → {k}: optimum projection error {best:.6} (f64 SVD)");
     let mut all = fitters();
@@ -196,7 +200,8 @@ fn bench_em_iteration(c: &mut Criterion) {
     group.finish();
 }
 
-/// The backend's GEMM at the EM-PCA shapes: `D·Cᵀ` (n×m·m×k) and `UᵀD` (k×n·n×m).
+/// The backend's GEMM at the EM-PCA shapes: `D·Cᵀ` (n×m·m×k, written column- and
+/// row-major) and `UᵀD` (k×n·n×m).
 fn bench_gemm(c: &mut Criterion) {
     let mut group = c.benchmark_group("gemm");
     group.sample_size(10);
@@ -209,6 +214,9 @@ fn bench_gemm(c: &mut Criterion) {
         let id = format!("{n}x{m}x{k}");
         group.bench_with_input(BenchmarkId::new("D*Ct", &id), &d, |b, d| {
             b.iter(|| btf_linalg::matmul(d.view(), ct.view()))
+        });
+        group.bench_with_input(BenchmarkId::new("D*Ct-row-major", &id), &d, |b, d| {
+            b.iter(|| btf_linalg::matmul(ct.t(), d.t()))
         });
         group.bench_with_input(BenchmarkId::new("Ut*D", &id), &d, |b, d| {
             b.iter(|| btf_linalg::matmul(u.t(), d.view()))

@@ -9,7 +9,10 @@
 //! Every fitter clamps `k` to `min(rows, columns)`. All three see the data only through
 //! matrix products (EM-PCA, randomized) or one SVD (exact), never form `DDᵀ`.
 
-use btf_linalg::{matmul, matmul_into, orthonormalize, thin_svd, truncated_svd_randomized};
+use btf_linalg::{
+    matmul, matmul_into, matmul_tall, orthonormalize, thin_svd, truncated_svd_randomized,
+    well_conditioned_basis,
+};
 use ndarray::{Array1, Array2, ArrayView2, Axis, ShapeBuilder, Zip, s};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -144,9 +147,11 @@ impl EmPcaParams {
             }
             previous = Some(err2);
             // E-step (U orthonormal: C = UᵀD), then the M-step's span.
+            // orth(Cᵀ) only needs to be well conditioned (the span is what matters); U is
+            // orthonormal for the stopping rule and C = UᵀD.
             let c = matmul(u.t(), data);
-            let qc = orthonormalize(c.t());
-            u = orthonormalize(matmul(data, qc.view()).view());
+            let qc = well_conditioned_basis(c.t());
+            u = orthonormalize(matmul_tall(data, qc.view()).view());
             iterations += 1;
         }
         log::debug!("EM-PCA {n}×{m} → {k}: {iterations} iterations, converged {converged}");
