@@ -316,12 +316,19 @@ pub fn smallest_eigenvalue(
         return Ok(theta[0]);
     }
 
-    // Rayleigh quotient iteration.
-    let mut x = Array1::<f64>::zeros(k);
-    for (ii, &i) in idx.iter().enumerate() {
-        x[i] = y[[ii, 0]];
+    // Rayleigh quotient iteration, from the subspace start below.
+    let mut x = subspace_start(lambda, w, d, idx, &sub, theta[0]);
+    if x.iter().all(|v| v.is_finite()) && x.dot(&x) > 0.0 {
+        let nrm = x.dot(&x).sqrt();
+        x /= nrm;
+    } else {
+        x = Array1::<f64>::zeros(k);
+        for (ii, &i) in idx.iter().enumerate() {
+            x[i] = y[[ii, 0]];
+        }
     }
-    let mut sigma = theta[0];
+    // Any Rayleigh quotient is an upper bound on λmin(T).
+    let mut sigma = x.dot(&apply(lambda, w, d, &x));
     for _ in 0..8 {
         let e = evaluate(lambda, w, d, sigma, true)?;
         if e.count == 0 {
@@ -359,6 +366,77 @@ pub fn smallest_eigenvalue(
     }
     log::debug!("smallest_eigenvalue: Rayleigh quotient iteration not certified, bracketing");
     bracket_search(lambda, w, d, lo, hi, tol, margin)
+}
+
+/// The start vector of the Rayleigh quotient iteration: the lowest Ritz vector of `T` on
+/// `span{eᵢ : i ∈ idx} ⊕ span((Λ − σ₀)⁻¹W)` (rows `idx` of the second block zeroed),
+/// `σ₀` the lowest eigenvalue of the principal submatrix `sub` on `idx`.
+///
+/// Why: an eigenvector of `T = Λ + WDWᵀ` with eigenvalue `θ ∉ {λᵢ}` is
+/// `−(Λ − θ)⁻¹W·c` (`c = DWᵀx`), so for `θ` near `σ₀` this `(|idx| + R)`-dimensional
+/// subspace holds it up to `O(|θ − σ₀| / minᵢ∉idx |λᵢ − σ₀|)`. When the smallest
+/// eigenvalues are clustered (a random basis: spacing 10⁻³ relative), the submatrix's own
+/// vector often leads the iteration to a neighbour of `λmin`, and the certificate then
+/// fails; from this vector it converges to `λmin` itself. Cost `O(k·R²)`: five small
+/// GEMMs and an `(|idx| + R)`² eigenproblem. The result need not be exact (the iteration
+/// and the inertia certificate decide); it is not normalised.
+fn subspace_start(
+    lambda: &[f64],
+    w: ArrayView2<'_, f64>,
+    d: &[f64],
+    idx: &[usize],
+    sub: &Array2<f64>,
+    sigma0: f64,
+) -> Array1<f64> {
+    let (k, r) = w.dim();
+    let m = idx.len();
+    let mut z = Array2::<f64>::zeros((k, r).f());
+    for (mut zc, wc) in z.columns_mut().into_iter().zip(w.columns()) {
+        for ((o, &x), &l) in zc.iter_mut().zip(wc.iter()).zip(lambda) {
+            let gap = l - sigma0;
+            *o = if gap != 0.0 { x / gap } else { 0.0 };
+        }
+    }
+    for &i in idx {
+        z.row_mut(i).fill(0.0);
+    }
+    let q = btf_linalg::orthonormalize(z.view());
+    // T·Q = ΛQ + W·(D·(WᵀQ)).
+    let mut wtq = btf_linalg::matmul(w.t(), q.view());
+    for (mut row, &da) in wtq.rows_mut().into_iter().zip(d) {
+        row *= da;
+    }
+    let mut tq = btf_linalg::matmul(w, wtq.view());
+    for ((i, j), v) in tq.indexed_iter_mut() {
+        *v += lambda[i] * q[[i, j]];
+    }
+    let hqq = btf_linalg::matmul(q.t(), tq.view());
+    let n = m + q.ncols();
+    let mut h = Array2::<f64>::zeros((n, n).f());
+    // Lower triangle: [[sub, ·], [(TQ)[idx]ᵀ, QᵀTQ]] (symmetric_eigen reads only it).
+    for jj in 0..m {
+        for ii in jj..m {
+            h[[ii, jj]] = sub[[ii, jj]];
+        }
+    }
+    for (ii, &i) in idx.iter().enumerate() {
+        for a in 0..q.ncols() {
+            h[[m + a, ii]] = tq[[i, a]];
+        }
+    }
+    for b in 0..q.ncols() {
+        for a in b..q.ncols() {
+            h[[m + a, m + b]] = hqq[[a, b]];
+        }
+    }
+    let Ok((_, y)) = btf_linalg::symmetric_eigen(h.view()) else {
+        return Array1::zeros(k);
+    };
+    let mut x: Array1<f64> = q.dot(&y.slice(s![m.., 0]));
+    for (ii, &i) in idx.iter().enumerate() {
+        x[i] += y[[ii, 0]];
+    }
+    x
 }
 
 /// Safeguarded Newton/bisection on the inertia count in `[lo, hi]` (count 0 at `lo`,
