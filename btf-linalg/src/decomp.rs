@@ -255,10 +255,10 @@ pub fn orthonormalize<T: Real>(a: ArrayView2<'_, T>) -> Array2<T> {
     if m.min(n) == 0 {
         return Array2::zeros((m, 0).f());
     }
-    if m >= CHOLESKY_QR_MIN_ASPECT * n {
-        if let Some(q) = cholesky_qr(to_f64_matrix(a), Passes::UntilOrthonormal) {
-            return from_f64_matrix(&q);
-        }
+    if m >= CHOLESKY_QR_MIN_ASPECT * n
+        && let Some(q) = cholesky_qr(to_f64_matrix(a), Passes::UntilOrthonormal)
+    {
+        return from_f64_matrix(&q);
     }
     if !is_f64::<T>() {
         return from_f64_matrix(&householder_q(to_f64_matrix(a).view()));
@@ -285,10 +285,11 @@ pub fn orthonormalize<T: Real>(a: ArrayView2<'_, T>) -> Array2<T> {
 /// ```
 pub fn well_conditioned_basis<T: Real>(a: ArrayView2<'_, T>) -> Array2<T> {
     let (m, n) = a.dim();
-    if n > 0 && m >= CHOLESKY_QR_MIN_ASPECT * n {
-        if let Some(q) = cholesky_qr(to_f64_matrix(a), Passes::One) {
-            return from_f64_same_order(&q);
-        }
+    if n > 0
+        && m >= CHOLESKY_QR_MIN_ASPECT * n
+        && let Some(q) = cholesky_qr(to_f64_matrix(a), Passes::One)
+    {
+        return from_f64_same_order(&q);
     }
     orthonormalize(a)
 }
