@@ -12,7 +12,8 @@
 //! projection error against the Eckart–Young optimum (f64 SVD), its best-of-3 time and the
 //! rate of its large products next to the GEMM's, timed alternately in the same process
 //! (minutes of work that a criterion filter does not skip: set `FIT_BENCH_NO_TABLE=1` to
-//! leave it out, e.g. `FIT_BENCH_NO_TABLE=1 cargo bench -p btf-model --bench fit dfmf_fit`).
+//! leave it out, e.g. `FIT_BENCH_NO_TABLE=1 cargo bench -p btf-model --bench fit dfmf_fit`;
+//! the test suite's pass over the benches skips it and the largest size).
 //! Benches are binaries, not libraries, so the print lints are lifted here.
 #![allow(clippy::print_stderr)]
 
@@ -34,6 +35,18 @@ use rand_distr::StandardNormal;
 /// 81-direction sampling (`9·81² = 59049` rows) with the paper's 1764 patches per
 /// material and 200 components (the paper's 205209 rows are the 151-direction dome's).
 const SIZES: [(usize, usize, usize); 3] = [(1024, 441, 50), (4096, 1764, 200), (59049, 1764, 200)];
+
+/// Whether this is a benchmark run (`cargo bench` passes `--bench`) rather than the test
+/// suite's single pass over every bench (`cargo test --all-targets`).
+fn benchmarking() -> bool {
+    std::env::args().any(|a| a == "--bench")
+}
+
+/// The sizes of this run: under `cargo test` only the two small ones (the large one is
+/// minutes of work that proves nothing a small one does not).
+fn sizes() -> &'static [(usize, usize, usize)] {
+    if benchmarking() { &SIZES } else { &SIZES[..2] }
+}
 
 /// A seeded `n×m` matrix with a BTF-like spectrum: one dominant component (the data are
 /// not centred, method.md §3) and a slowly decaying power law, `σ₀ = 30`,
@@ -153,9 +166,9 @@ fn accuracy_table(d: &Array2<f32>, k: usize) {
 fn bench_fit(c: &mut Criterion) {
     let mut group = c.benchmark_group("fit");
     group.sample_size(10);
-    for (n, m, k) in SIZES {
+    for &(n, m, k) in sizes() {
         let d = data(n, m, 42);
-        if std::env::var_os("FIT_BENCH_NO_TABLE").is_none() {
+        if benchmarking() && std::env::var_os("FIT_BENCH_NO_TABLE").is_none() {
             accuracy_table(&d, k);
         }
         let id = format!("{n}x{m}->{k}");
@@ -184,7 +197,7 @@ fn bench_fit(c: &mut Criterion) {
 fn bench_em_iteration(c: &mut Criterion) {
     let mut group = c.benchmark_group("em_pca_iterations");
     group.sample_size(10);
-    for (n, m, k) in SIZES {
+    for &(n, m, k) in sizes() {
         let d = data(n, m, 42);
         let flops = (4 * n * m * k) as u64;
         eprintln!("EM-PCA iteration {n}×{m}→{k}: {flops} flops");
@@ -205,7 +218,7 @@ fn bench_em_iteration(c: &mut Criterion) {
 fn bench_gemm(c: &mut Criterion) {
     let mut group = c.benchmark_group("gemm");
     group.sample_size(10);
-    for (n, m, k) in SIZES {
+    for &(n, m, k) in sizes() {
         let d = data(n, m, 42);
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let ct = Array2::<f32>::from_shape_simple_fn((m, k).f(), || rng.sample(StandardNormal));

@@ -15,10 +15,12 @@
 //! #{eig(T) < σ} = #{λᵢ < σ} + #{eig S(σ) > 0} − #{dᵢ = +1},
 //! ```
 //!
-//! so each evaluation costs `O(k·R²)`. Rayleigh quotient iteration starts from the
-//! Rayleigh–Ritz pair of the principal submatrix of `T` on the smallest `λᵢ`; a Rayleigh
-//! quotient is never below `λmin(T)`, so its value σ is an upper bound, and a count of 0
-//! at `σ − δ` certifies `λmin ∈ [σ − δ, σ]`. If the certificate fails (RQI found another
+//! so each evaluation costs `O(k·R²)`. Rayleigh quotient iteration starts from the lowest
+//! Ritz vector of `T` on the smallest `λᵢ`'s coordinates plus `span((Λ − σ₀)⁻¹W)`, which
+//! holds the eigenvectors near `σ₀` (see `subspace_start`; from the principal submatrix's
+//! vector alone it converged to a neighbour of `λmin` in 4 of 10 steps when the smallest
+//! eigenvalues are clustered); a Rayleigh quotient is never below `λmin(T)`, so its value
+//! σ is an upper bound, and a count of 0 at `σ − δ` certifies `λmin ∈ [σ − δ, σ]`. If the certificate fails (RQI found another
 //! eigenvalue, or stalled), a Newton step on the eigenvalue of `S(σ)` that crosses zero
 //! (eigenvalues of `S` grow with σ: `S′ = Wᵀ(Λ−σ)⁻²W ⪰ 0`), safeguarded by bisection,
 //! searches a bracket from Weyl's and Cauchy's bounds. Unlike Lanczos or LOBPCG this
@@ -36,9 +38,13 @@ use crate::alg1::KappaTracker;
 use crate::rows::kappa_from_extremes;
 use crate::{PairRows, Result};
 
-/// Columns of accepted-but-not-rediagonalised updates kept before a rebase, at most
-/// (the limit is also at most `k/4`: small models rebase at once, it is cheap there).
-pub const MAX_PENDING_RANK: usize = 96;
+/// Columns of accepted-but-not-rediagonalised updates kept before a rebase, at most; the
+/// limit is `k/10` below that. A rebase is an `O(k³)` eigendecomposition (1 s at
+/// k = 2048), while a step's evaluations grow with the pending rank `R` (dense `R×R`
+/// eigenproblems): measured per step from a random start (`examples/alg1_scale.rs`, 2
+/// cores, ~19 % accepted), k = 2048: 52 ms at 96 columns, 48 ms at 192, 89 ms at 288;
+/// k = 512: 5.6 ms at 48, 9.6 ms at 96.
+pub const MAX_PENDING_RANK: usize = 192;
 
 #[doc(hidden)]
 pub static EVALS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
@@ -77,7 +83,7 @@ impl FastKappa {
             w: Array2::zeros((k, 0).f()),
             d: Vec::new(),
             pending_cols: 0,
-            pending_limit: MAX_PENDING_RANK.min(k / 4),
+            pending_limit: MAX_PENDING_RANK.min(k / 10),
             x: Array2::zeros((k, 2 * t).f()),
             proposal: None,
         };
@@ -257,13 +263,20 @@ fn solve(e: &Eval, x: &Array1<f64>) -> Option<Array1<f64>> {
     Some(u - z.dot(&g))
 }
 
+/// How many of the smallest `λᵢ`'s coordinates the search starts from (the principal
+/// submatrix for `σ₀` and Cauchy's bound, and the first block of `subspace_start`): enough
+/// to hold the cluster nearest `σ₀` exactly; the rest of the eigenvector lies in
+/// `span((Λ − σ₀)⁻¹W)`. Independent of `R`, so a step's dense eigenproblems stay small
+/// when many updates are pending.
+const PRINCIPAL_COORDINATES: usize = 32;
+
 /// The smallest eigenvalue of `T = diag(λ) + W diag(d) Wᵀ` (`d = ±1`), certified by the
 /// inertia count, absolute error a few `ε·‖T‖`. `nonneg`: `T` is known to be positive
 /// semi-definite (a Gram matrix), so `0` is a lower bound.
 ///
-/// Rayleigh quotient iteration from the Rayleigh–Ritz pair of the principal submatrix on
-/// the smallest `λᵢ` (solves by Woodbury, `O(k·R)` after each `O(k·R²)` evaluation)
-/// usually converges in two or three steps; the result σ (an upper bound on `λmin`, as
+/// Rayleigh quotient iteration from the subspace start (`subspace_start`; solves by
+/// Woodbury, `O(k·R)` after each `O(k·R²)` evaluation) usually converges in one step;
+/// the result σ (an upper bound on `λmin`, as
 /// every Rayleigh quotient) is accepted only if the count is 0 just below it. Otherwise
 /// (RQI found another eigenvalue, or stalled) a safeguarded Newton/bisection search on the
 /// count brackets it.
@@ -274,7 +287,6 @@ pub fn smallest_eigenvalue(
     nonneg: bool,
 ) -> Result<f64> {
     let k = lambda.len();
-    let r = d.len();
     let mut order: Vec<usize> = (0..k).collect();
     order.sort_by(|&a, &b| lambda[a].total_cmp(&lambda[b]));
     let (mut plus_norm, mut minus_norm) = (0.0f64, 0.0f64);
@@ -292,7 +304,7 @@ pub fn smallest_eigenvalue(
         lo = lo.max(-margin);
     }
     // Cauchy: λmin(T) ≤ λmin of any principal submatrix; take the one on the m smallest λᵢ.
-    let m = k.min(r + 8);
+    let m = k.min(PRINCIPAL_COORDINATES);
     let idx = &order[..m];
     let mut sub = Array2::<f64>::zeros((m, m).f());
     for (a, &da) in d.iter().enumerate() {

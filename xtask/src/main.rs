@@ -20,7 +20,7 @@ const TASKS: &[(&str, &str)] = &[
         "the paper's experiment as a reproducible run under target/experiments/paper/<preset>/ (resumable)",
     ),
     (
-        "strategies [--class gravel] [--budgets 342,685,1369,2738] [--steps N]",
+        "strategies [--class gravel] [--budgets 342,685,1369,2738] [--strategies random,product,greedy,alg1] [--steps N]",
         "κ, cost and reconstruction error of every sampling strategy, under target/experiments/strategies/",
     ),
 ];

@@ -18,9 +18,13 @@ struct Options {
     components: String,
     keep: String,
     budgets: Vec<usize>,
+    strategies: Vec<String>,
     steps: String,
     seed: String,
 }
+
+/// The strategies compared at every budget (pmap7 runs once, at its own 1369 pairs).
+const STRATEGIES: [&str; 4] = ["random", "product", "greedy", "alg1"];
 
 fn parse(args: &[String]) -> Result<Options> {
     let mut o = Options {
@@ -31,6 +35,7 @@ fn parse(args: &[String]) -> Result<Options> {
         components: "100,50,50".into(),
         keep: "1024".into(),
         budgets: vec![342, 685, 1369, 2738],
+        strategies: STRATEGIES.iter().map(|s| s.to_string()).collect(),
         steps: "2000".into(),
         seed: "0".into(),
     };
@@ -46,6 +51,12 @@ fn parse(args: &[String]) -> Result<Options> {
             "--keep" => o.keep = value()?,
             "--steps" => o.steps = value()?,
             "--seed" => o.seed = value()?,
+            "--strategies" => {
+                o.strategies = value()?.split(',').map(|s| s.trim().to_string()).collect();
+                if let Some(bad) = o.strategies.iter().find(|s| !STRATEGIES.contains(&s.as_str())) {
+                    bail!("--strategies: unknown `{bad}` (choose from {})", STRATEGIES.join(","));
+                }
+            }
             "--budgets" => {
                 o.budgets = value()?
                     .split(',')
@@ -134,8 +145,8 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
             eprintln!("budget {b} is below k/p² = {least}: skipped");
             continue;
         }
-        for s in ["random", "product", "greedy", "alg1"] {
-            plans.push((s.into(), b));
+        for s in &o.strategies {
+            plans.push((s.clone(), b));
         }
     }
     for (strategy, budget) in plans {
