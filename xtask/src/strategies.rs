@@ -202,9 +202,9 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
         rows.push(serde_json::json!({
             "strategy": strategy,
             "budget": budget,
-            "pairs": sample["cost"]["pairs"],
-            "lights": sample["cost"]["lights"],
-            "cameras": sample["cost"]["cameras"],
+            "pairs": sample["pairs"],
+            "lights": sample["lights"],
+            "cameras": sample["cameras"],
             "kappa": sample["kappa"],
             "seconds": seconds,
             "log_y_error": eval["reconstruction_error"]["log_y"],
