@@ -18,16 +18,17 @@
 //! so each evaluation costs `O(k·R²)`. Rayleigh quotient iteration starts from the lowest
 //! Ritz vector of `T` on the smallest `λᵢ`'s coordinates plus `span((Λ − σ₀)⁻¹W)`, which
 //! holds the eigenvectors near `σ₀` (see `subspace_start`; from the principal submatrix's
-//! vector alone it converged to a neighbour of `λmin` in 4 of 10 steps when the smallest
-//! eigenvalues are clustered); a Rayleigh quotient is never below `λmin(T)`, so its value
-//! σ is an upper bound, and a count of 0 at `σ − δ` certifies `λmin ∈ [σ − δ, σ]`. If the certificate fails (RQI found another
-//! eigenvalue, or stalled), a Newton step on the eigenvalue of `S(σ)` that crosses zero
-//! (eigenvalues of `S` grow with σ: `S′ = Wᵀ(Λ−σ)⁻²W ⪰ 0`), safeguarded by bisection,
-//! searches a bracket from Weyl's and Cauchy's bounds. Unlike Lanczos or LOBPCG this
+//! vector alone it converged to a neighbour of `λmin` in 37 of 100 steps when the
+//! smallest eigenvalues were clustered); a Rayleigh quotient is never below `λmin(T)`, so
+//! its value σ is an upper bound, and a count of 0 at `σ − δ` certifies
+//! `λmin ∈ [σ − δ, σ]`. If the certificate fails (RQI found another eigenvalue, or
+//! stalled), a Newton step on the eigenvalue of `S(σ)` that crosses zero (eigenvalues of
+//! `S` grow with σ: `S′ = Wᵀ(Λ−σ)⁻²W ⪰ 0`), safeguarded by bisection, searches a bracket
+//! from Weyl's and Cauchy's bounds. Unlike Lanczos or LOBPCG this
 //! cannot settle on the wrong eigenvalue. `λmax` is the same search on `−T`.
 //!
 //! An accepted swap appends its columns to `P` and updates `G` (two rank-p² GEMMs); when
-//! `P` has more than [`MAX_PENDING_RANK`] columns, `G` is re-diagonalised (the only
+//! `P` has more than `min(MAX_PENDING_RANK, k/10)` columns, `G` is re-diagonalised (the only
 //! `O(k³)` step). A rejected swap costs the GEMM and a few `O(k·R²)` evaluations.
 
 use std::sync::Arc;
@@ -276,8 +277,8 @@ const PRINCIPAL_COORDINATES: usize = 32;
 ///
 /// Rayleigh quotient iteration from the subspace start (`subspace_start`; solves by
 /// Woodbury, `O(k·R)` after each `O(k·R²)` evaluation) usually converges in one step;
-/// the result σ (an upper bound on `λmin`, as
-/// every Rayleigh quotient) is accepted only if the count is 0 just below it. Otherwise
+/// the result σ (an upper bound on `λmin`, as every Rayleigh quotient) is accepted only
+/// if the count is 0 just below it. Otherwise
 /// (RQI found another eigenvalue, or stalled) a safeguarded Newton/bisection search on the
 /// count brackets it.
 pub fn smallest_eigenvalue(
@@ -389,8 +390,8 @@ pub fn smallest_eigenvalue(
 /// subspace holds it up to `O(|θ − σ₀| / minᵢ∉idx |λᵢ − σ₀|)`. When the smallest
 /// eigenvalues are clustered (a random basis: spacing 10⁻³ relative), the submatrix's own
 /// vector often leads the iteration to a neighbour of `λmin`, and the certificate then
-/// fails; from this vector it converges to `λmin` itself. Cost `O(k·R²)`: five small
-/// GEMMs and an `(|idx| + R)`² eigenproblem. The result need not be exact (the iteration
+/// fails; from this vector it converges to `λmin` itself. Cost `O(k·R²)`: a thin QR,
+/// three GEMMs and an `(|idx| + R)`² eigenproblem. The result need not be exact (the iteration
 /// and the inertia certificate decide); it is not normalised.
 fn subspace_start(
     lambda: &[f64],
