@@ -480,7 +480,7 @@ fn square<T>(a: &ArrayView2<'_, T>, what: &str) -> usize {
     n
 }
 
-fn check_lower_finite<T: Real>(a: &ArrayView2<'_, T>, what: &'static str) -> Result<()> {
+pub(crate) fn check_lower_finite<T: Real>(a: &ArrayView2<'_, T>, what: &'static str) -> Result<()> {
     for (col, column) in a.columns().into_iter().enumerate() {
         for (row, &x) in column.iter().enumerate().skip(col) {
             if !x.finite() {

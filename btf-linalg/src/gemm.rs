@@ -44,6 +44,44 @@ pub fn matmul_tall<T: Real>(a: ArrayView2<'_, T>, b: ArrayView2<'_, T>) -> Array
 /// Rows from which [`matmul_tall`] writes its result row-major.
 pub const TALL_ROW_MAJOR_FROM: usize = 20_000;
 
+/// `a · b` for a product known to be symmetric (such as `Wᵀ·(F·W)` with `F` diagonal):
+/// only the lower triangle is computed (half the flops, faer's triangular-output GEMM on
+/// the global pool), then mirrored. Column-major.
+///
+/// # Panics
+/// If the shapes do not agree or the product is not square.
+#[track_caller]
+pub fn matmul_symmetric<T: Real>(a: ArrayView2<'_, T>, b: ArrayView2<'_, T>) -> Array2<T> {
+    use faer::linalg::matmul::triangular::{BlockStructure, matmul};
+
+    use crate::view::{mat_mut, mat_ref};
+
+    let (m, k) = a.dim();
+    let (k2, n) = b.dim();
+    assert!(
+        k == k2 && m == n,
+        "matmul_symmetric: a is {m}×{k}, b is {k2}×{n}; need inner dimensions equal, result square"
+    );
+    let mut c = Array2::<T>::zeros((m, n).f());
+    matmul(
+        mat_mut(c.view_mut()),
+        BlockStructure::TriangularLower,
+        faer::Accum::Replace,
+        mat_ref(a),
+        BlockStructure::Rectangular,
+        mat_ref(b),
+        BlockStructure::Rectangular,
+        T::one(),
+        faer::Par::rayon(0),
+    );
+    for j in 1..n {
+        for i in 0..j {
+            c[[i, j]] = c[[j, i]];
+        }
+    }
+    c
+}
+
 /// `c ← alpha · a · b + beta · c`, in place, any strides.
 ///
 /// As in BLAS, when `beta == 0` the old contents of `c` are not read (a NaN there does

@@ -32,6 +32,7 @@ extern crate blas_src;
 mod decomp;
 mod error;
 mod gemm;
+mod indefinite;
 mod randomized;
 mod real;
 mod solve;
@@ -42,7 +43,8 @@ pub use decomp::{
     symmetric_eigenvalues, thin_qr, thin_svd, well_conditioned_basis,
 };
 pub use error::{Error, Result};
-pub use gemm::{TALL_ROW_MAJOR_FROM, matmul, matmul_into, matmul_tall};
+pub use gemm::{TALL_ROW_MAJOR_FROM, matmul, matmul_into, matmul_symmetric, matmul_tall};
+pub use indefinite::{Inertia, SymmetricFactor};
 pub use randomized::truncated_svd_randomized;
 pub use real::Real;
 pub use solve::{pseudo_inverse, solve_least_squares};

@@ -13,9 +13,9 @@
 //! the rigorous dot-product bound `|ĉ − c| ≤ γ_k·(|A|·|B|)`.
 
 use btf_linalg::{
-    Error, Real, ThinSvd, condition_number, matmul, matmul_into, orthonormalize, pseudo_inverse,
-    singular_values, solve_least_squares, symmetric_eigen, symmetric_eigenvalues, thin_qr,
-    thin_svd, truncated_svd_randomized,
+    Error, Inertia, Real, SymmetricFactor, ThinSvd, condition_number, matmul, matmul_into,
+    matmul_symmetric, orthonormalize, pseudo_inverse, singular_values, solve_least_squares,
+    symmetric_eigen, symmetric_eigenvalues, thin_qr, thin_svd, truncated_svd_randomized,
 };
 use ndarray::{Array1, Array2, ArrayView2, ShapeBuilder, array, s};
 use proptest::prelude::*;
@@ -387,6 +387,60 @@ fn eigen_reads_only_the_lower_triangle() {
 #[should_panic(expected = "must be square")]
 fn eigen_of_non_square_panics() {
     let _ = symmetric_eigen(Array2::<f64>::zeros((2, 3)).view());
+}
+
+// ---------------------------------------------------------------- symmetric indefinite
+
+proptest! {
+    /// `A = Q diag(μ) Qᵀ` with signs and magnitudes `|μ| ∈ [0.1, 2]` fixed by
+    /// construction: the Bunch–Kaufman inertia is exact (a backward error of
+    /// `ρ·C·n·ε·‖A‖`, growth `ρ` < 10 at these sizes, is far below 0.1), the solve
+    /// residual is within that backward error times `‖x‖`, and the symmetric product
+    /// `Qᵀ·(diag(μ)·Q)` equals the full one.
+    #[test]
+    fn symmetric_factor_inertia_and_solve(
+        (n, signs, mags, q) in (1usize..=20).prop_flat_map(|n| (
+            Just(n),
+            proptest::collection::vec(proptest::bool::ANY, n),
+            proptest::collection::vec(0.1f64..2.0, n),
+            entries(n, n),
+        )),
+    ) {
+        let q = orthonormalize(q.view());
+        let mu: Vec<f64> = signs.iter().zip(&mags).map(|(&p, &m)| if p { m } else { -m }).collect();
+        let mut qm = q.t().to_owned();
+        for (mut row, &m) in qm.rows_mut().into_iter().zip(&mu) {
+            row *= m;
+        }
+        let a = naive(q.view(), qm.view());
+        let f = SymmetricFactor::new(a.view()).unwrap();
+        let positive = signs.iter().filter(|&&p| p).count();
+        prop_assert_eq!(f.inertia(), Inertia { positive, negative: n - positive, zero: 0 });
+        let b = Array1::from_iter((0..n).map(|i| (i as f64 * 0.37).sin()));
+        let x = f.solve(b.view());
+        let r = a.dot(&x) - &b;
+        let rn = r.dot(&r).sqrt();
+        let bound = 10.0 * C * n as f64 * f64::EPSILON * fro(&a) * x.dot(&x).sqrt();
+        prop_assert!(rn <= bound, "residual {rn:e} > {bound:e}");
+        let sym = matmul_symmetric(q.view(), qm.view());
+        let full = matmul(q.view(), qm.view());
+        // The same dot products in both (lower triangle), mirrored above it.
+        prop_assert!(max_abs_diff(&sym, &full) <= 2.0 * C * n as f64 * f64::EPSILON * fro(&a));
+    }
+}
+
+#[test]
+fn symmetric_factor_counts_zeros_and_reads_only_the_lower_triangle() {
+    let a = array![[1.0, f64::NAN, 0.0], [0.0, 0.0, f64::NAN], [0.0, 0.0, -2.0]];
+    let f = SymmetricFactor::new(a.view()).unwrap();
+    assert_eq!(f.inertia(), Inertia { positive: 1, negative: 1, zero: 1 });
+    // [[0, 1], [1, 0]] needs a 2×2 pivot: eigenvalues ±1.
+    let b = array![[0.0, 1.0], [1.0, 0.0]];
+    let g = SymmetricFactor::new(b.view()).unwrap();
+    assert_eq!(g.inertia(), Inertia { positive: 1, negative: 1, zero: 0 });
+    assert_eq!(g.solve(array![2.0, 3.0].view()), array![3.0, 2.0]);
+    let bad = array![[1.0, 0.0], [f64::INFINITY, 1.0]];
+    assert!(matches!(SymmetricFactor::new(bad.view()), Err(Error::NonFinite { .. })));
 }
 
 // ---------------------------------------------------------------- pseudo-inverse

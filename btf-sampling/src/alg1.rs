@@ -140,7 +140,7 @@ impl Alg1Run {
     }
 
     /// Fast method only: how many columns of accepted updates to keep before
-    /// re-diagonalising (default `min(192, k/10)`); for tuning and benches.
+    /// re-diagonalising (default `min(288, k/5)`); for tuning and benches.
     ///
     /// # Errors
     /// A linear-algebra failure of the re-diagonalisation.

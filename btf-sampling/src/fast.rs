@@ -15,21 +15,26 @@
 //! #{eig(T) < σ} = #{λᵢ < σ} + #{eig S(σ) > 0} − #{dᵢ = +1},
 //! ```
 //!
-//! so each evaluation costs `O(k·R²)`. Rayleigh quotient iteration starts from the lowest
-//! Ritz vector of `T` on the smallest `λᵢ`'s coordinates plus `span((Λ − σ₀)⁻¹W)`, which
-//! holds the eigenvectors near `σ₀` (see `subspace_start`; from the principal submatrix's
-//! vector alone it converged to a neighbour of `λmin` in 37 of 100 steps when the
-//! smallest eigenvalues were clustered); a Rayleigh quotient is never below `λmin(T)`, so
-//! its value σ is an upper bound, and a count of 0 at `σ − δ` certifies
-//! `λmin ∈ [σ − δ, σ]`. If the certificate fails (RQI found another eigenvalue, or
+//! so each evaluation costs `O(k·R²)`: the lower triangle of `S` (a symmetric product)
+//! and its Bunch–Kaufman factorization (`R³/3`; the count is its inertia, and solves
+//! with `T − σ` reuse it). Rayleigh quotient iteration starts from the lowest Ritz vector
+//! of `T` on a subspace that holds the eigenvectors near the bottom of the spectrum: the
+//! tracker keeps one across steps (`Side`: 32 tracked eigenvectors of the current matrix
+//! plus `(T_cur − σc)⁻¹N` for the proposal's columns `N`, `O(k·R·p²)` per step); the
+//! stand-alone [`smallest_eigenvalue`] builds one from the smallest `λᵢ`'s coordinates
+//! plus `span((Λ − σ₀)⁻¹W)` (`subspace_start`; from the principal submatrix's vector
+//! alone it converged to a neighbour of `λmin` in 37 of 100 steps when the smallest
+//! eigenvalues were clustered). A Rayleigh quotient is never below `λmin(T)`, so its
+//! value σ is an upper bound, and a count of 0 at `σ − δ` certifies `λmin ∈ [σ − δ, σ]`. If the certificate fails (RQI found another eigenvalue, or
 //! stalled), a Newton step on the eigenvalue of `S(σ)` that crosses zero (eigenvalues of
 //! `S` grow with σ: `S′ = Wᵀ(Λ−σ)⁻²W ⪰ 0`), safeguarded by bisection, searches a bracket
 //! from Weyl's and Cauchy's bounds. Unlike Lanczos or LOBPCG this
-//! cannot settle on the wrong eigenvalue. `λmax` is the same search on `−T`.
+//! cannot settle on the wrong eigenvalue. `λmax` is the same search on `−T`, run on the
+//! other core (`rayon::join`).
 //!
 //! An accepted swap appends its columns to `P` and updates `G` (two rank-p² GEMMs); when
-//! `P` has more than `min(MAX_PENDING_RANK, k/10)` columns, `G` is re-diagonalised (the only
-//! `O(k³)` step). A rejected swap costs the GEMM and a few `O(k·R²)` evaluations.
+//! `P` has more than `min(MAX_PENDING_RANK, k/5)` columns, `G` is re-diagonalised (the only
+//! `O(k³)` step). A rejected swap costs the GEMM and four `O(k·R²)` evaluations.
 
 use std::sync::Arc;
 
@@ -40,12 +45,13 @@ use crate::rows::kappa_from_extremes;
 use crate::{PairRows, Result};
 
 /// Columns of accepted-but-not-rediagonalised updates kept before a rebase, at most; the
-/// limit is `k/10` below that. A rebase is an `O(k³)` eigendecomposition (1 s at
-/// k = 2048), while a step's evaluations grow with the pending rank `R` (dense `R×R`
-/// eigenproblems): measured per step from a random start (`examples/alg1_scale.rs`, 2
-/// cores, ~19 % accepted), k = 2048: 52 ms at 96 columns, 48 ms at 192, 89 ms at 288;
-/// k = 512: 5.6 ms at 48, 9.6 ms at 96.
-pub const MAX_PENDING_RANK: usize = 192;
+/// limit is `k/5` below that. A rebase is an `O(k³)` eigendecomposition (1 s at
+/// k = 2048), while a step's evaluations grow with the pending rank `R` (`k·R²`
+/// products): measured per step over 300 steps from a random start
+/// (`examples/alg1_scale.rs`, 2 cores, 56 accepted), k = 2048: 26.6 ms at 192 columns,
+/// 25.5 ms at 288, 27.5 ms at 384, 41 ms at 480; k = 512 (600 steps): 4.2 ms at 36,
+/// 3.0 ms at 72, 2.8 ms at 108, 3.0 ms at 144.
+pub const MAX_PENDING_RANK: usize = 288;
 
 #[doc(hidden)]
 pub static EVALS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
@@ -67,6 +73,9 @@ pub struct FastKappa {
     /// Columns: the proposed pair's p² rows, then the removed pair's (k × 2p²).
     x: Array2<f64>,
     proposal: Option<(usize, usize, f64)>,
+    /// The search starts of `λmin` (on `T`) and `λmax` (on `−T`); `None` when `k` is too
+    /// small for a tracked start (the search then starts from `T`'s principal submatrix).
+    sides: Option<[Side; 2]>,
 }
 
 impl FastKappa {
@@ -84,9 +93,10 @@ impl FastKappa {
             w: Array2::zeros((k, 0).f()),
             d: Vec::new(),
             pending_cols: 0,
-            pending_limit: MAX_PENDING_RANK.min(k / 10),
+            pending_limit: MAX_PENDING_RANK.min(k / 5),
             x: Array2::zeros((k, 2 * t).f()),
             proposal: None,
+            sides: None,
         };
         me.rebase()?;
         me.kappa = kappa_from_extremes(me.lambda[0], me.lambda[k - 1]);
@@ -102,6 +112,8 @@ impl FastKappa {
         self.w = Array2::zeros((k, self.pending_limit + 4 * t).f());
         self.d.clear();
         self.pending_cols = 0;
+        self.sides =
+            (k >= TRACKED + 4 * t).then(|| [Side::new(&self.lambda), Side::new(&self.neg_lambda)]);
         Ok(())
     }
 
@@ -138,9 +150,28 @@ impl KappaTracker for FastKappa {
         self.d.truncate(p);
         self.d.extend((0..2 * t).map(|i| if i < t { 1.0 } else { -1.0 }));
         let w = self.w.slice(s![.., ..p + 2 * t]);
-        let lmin = smallest_eigenvalue(&self.lambda, w, &self.d, true)?;
         let neg_d: Vec<f64> = self.d.iter().map(|&x| -x).collect();
-        let lmax = -smallest_eigenvalue(&self.neg_lambda, w, &neg_d, false)?;
+        let (lmin, lmax) = match &mut self.sides {
+            Some([low, high]) => {
+                // The two extremes are independent searches: one per core.
+                let (lambda, neg_lambda, d) = (&self.lambda, &self.neg_lambda, &self.d);
+                let (lmin, lmax) = rayon::join(
+                    || -> Result<f64> {
+                        let (x, ritz) = low.start(lambda, w, d, p)?;
+                        search(lambda, w, d, true, x, ritz)
+                    },
+                    || -> Result<f64> {
+                        let (x, ritz) = high.start(neg_lambda, w, &neg_d, p)?;
+                        Ok(-search(neg_lambda, w, &neg_d, false, x, ritz)?)
+                    },
+                );
+                (lmin?, lmax?)
+            }
+            None => (
+                smallest_eigenvalue(&self.lambda, w, &self.d, true)?,
+                -smallest_eigenvalue(&self.neg_lambda, w, &neg_d, false)?,
+            ),
+        };
         let kappa = kappa_from_extremes(lmin, lmax);
         self.proposal = Some((slot, added, kappa));
         Ok(kappa)
@@ -160,6 +191,13 @@ impl KappaTracker for FastKappa {
         btf_linalg::matmul_into(1.0, a, a.t(), 1.0, self.gram.view_mut());
         btf_linalg::matmul_into(-1.0, b, b.t(), 1.0, self.gram.view_mut());
         self.selected[slot] = added;
+        if let Some(sides) = &mut self.sides {
+            let p = self.pending_cols;
+            let w_new = self.w.slice(s![.., p..p + 2 * t]);
+            for (side, sign) in sides.iter_mut().zip([1.0, -1.0]) {
+                side.commit(w_new, sign)?;
+            }
+        }
         // The proposal's κ, not the rebase's: equal to rounding, and keeping it makes the
         // tracked κ exactly monotone.
         self.kappa = kappa;
@@ -171,17 +209,211 @@ impl KappaTracker for FastKappa {
     }
 }
 
+/// Eigenvectors of the current `T` each side tracks for its search start.
+const TRACKED: usize = 32;
+
+/// The search start of one extreme, kept across steps: `λmin` of `T = Λ + P D_P Pᵀ`
+/// (the current selection in the eigenbasis of the last rebase) for the low side, the
+/// same on `−T` for the high side.
+///
+/// A proposal adds `N D_N Nᵀ` (the `2p²` new columns of `W`). An eigenvector of
+/// `T + N D_N Nᵀ` with eigenvalue θ lies in `(T − θ)⁻¹ span(N)`; near the bottom of the
+/// spectrum that is, up to `O(|θ − σc| / gap)`, the span of `T`'s lowest eigenvectors
+/// plus `(T − σc)⁻¹N` for a fixed shift `σc` just below the spectrum. So the side keeps
+/// `Y` (k×32, orthonormal: the lowest Ritz vectors of `T`, starting as the unit vectors of
+/// the 32 smallest `λᵢ` at a rebase) and `TY`, and solves with `T − σc` by Woodbury from
+/// `Z_P = (Λ − σc)⁻¹P` and `S_P = D_P + Pᵀ(Λ − σc)⁻¹P`, grown by a border per accept.
+/// The start of a proposal is the lowest Ritz vector of the new matrix on
+/// `[Y, orth((T − σc)⁻¹N ⊥ Y)]` (32 + 2p² columns), and an accepted proposal's Ritz
+/// vectors become the new `Y`. Every step costs `O(k·R·p²)` instead of a `k×R` QR and
+/// three `k×R×R` products; the start need not be exact (the search certifies).
+struct Side {
+    /// `1/(λᵢ − σc)`, all positive (σc is below every `λᵢ` of this side).
+    inv: Vec<f64>,
+    /// `Z_P = (Λ − σc)⁻¹P`, k × pending.
+    zp: Array2<f64>,
+    /// `S_P(σc)` and its (pseudo-)inverse, pending × pending.
+    sp: Array2<f64>,
+    sp_inv: Array2<f64>,
+    /// The tracked basis `Y` and `T·Y`, k × TRACKED.
+    y: Array2<f64>,
+    ty: Array2<f64>,
+    /// The last proposal's pieces, for `commit`.
+    last: Option<SideProposal>,
+}
+
+struct SideProposal {
+    /// `[Y, Q_N]` and the new matrix times it.
+    basis: Array2<f64>,
+    t_basis: Array2<f64>,
+    /// The lowest `TRACKED` Ritz vectors, in `basis` coordinates.
+    ritz: Array2<f64>,
+    /// `(Λ − σc)⁻¹N` and `Z_Pᵀ N` (the border of `S_P`).
+    f_n: Array2<f64>,
+    zp_t_n: Array2<f64>,
+}
+
+impl Side {
+    /// The side right after a rebase: `T = Λ` (this side's `λ`), `Y` the unit vectors of
+    /// the smallest `λᵢ`.
+    fn new(lambda: &[f64]) -> Self {
+        let k = lambda.len();
+        let order = ascending(lambda);
+        let (low, spread) = (lambda[order[0]], lambda[order[TRACKED - 1]] - lambda[order[0]]);
+        let scale = lambda[order[0]].abs().max(lambda[order[k - 1]].abs());
+        // Below the spectrum by a fraction of the tracked cluster's width: T − σc stays
+        // positive definite while λmin rises, and (T − σc)⁻¹ resolves the cluster.
+        let shift = low - 0.05 * spread - 64.0 * f64::EPSILON * scale.max(f64::MIN_POSITIVE);
+        let inv = lambda.iter().map(|&l| 1.0 / (l - shift)).collect();
+        let mut y = Array2::<f64>::zeros((k, TRACKED).f());
+        let mut ty = Array2::<f64>::zeros((k, TRACKED).f());
+        for (j, &i) in order[..TRACKED].iter().enumerate() {
+            y[[i, j]] = 1.0;
+            ty[[i, j]] = lambda[i];
+        }
+        Side {
+            inv,
+            zp: Array2::zeros((k, 0).f()),
+            sp: Array2::zeros((0, 0).f()),
+            sp_inv: Array2::zeros((0, 0).f()),
+            y,
+            ty,
+            last: None,
+        }
+    }
+
+    /// The start vector for `T + N D_N Nᵀ` (`w = [P, N]`, `d` this side's signs, `p`
+    /// pending columns) and its Ritz value, an upper bound on `λmin`.
+    fn start(
+        &mut self,
+        lambda: &[f64],
+        w: ArrayView2<'_, f64>,
+        d: &[f64],
+        p: usize,
+    ) -> Result<(Array1<f64>, f64)> {
+        let n = w.slice(s![.., p..]);
+        let mut f_n = n.to_owned();
+        for mut col in f_n.columns_mut() {
+            for (v, &f) in col.iter_mut().zip(&self.inv) {
+                *v *= f;
+            }
+        }
+        // (T − σc)⁻¹N = F·N − Z_P S_P⁻¹ Z_Pᵀ N.
+        let zp_t_n = btf_linalg::matmul(self.zp.t(), n);
+        let mut z = f_n.clone();
+        if p > 0 {
+            let g = self.sp_inv.dot(&zp_t_n);
+            btf_linalg::matmul_into(-1.0, self.zp.view(), g.view(), 1.0, z.view_mut());
+        }
+        let q = self.orthonormal_complement(z);
+        // T_new·Y = T·Y + N D_N (NᵀY); T_new·Q = ΛQ + W D (WᵀQ).
+        let mut nty = btf_linalg::matmul(n.t(), self.y.view());
+        scale_rows(&mut nty, &d[p..]);
+        let mut ty = self.ty.clone();
+        btf_linalg::matmul_into(1.0, n, nty.view(), 1.0, ty.view_mut());
+        let mut wtq = btf_linalg::matmul(w.t(), q.view());
+        scale_rows(&mut wtq, d);
+        let mut tq = btf_linalg::matmul(w, wtq.view());
+        for (mut col, qc) in tq.columns_mut().into_iter().zip(q.columns()) {
+            for ((v, &qi), &l) in col.iter_mut().zip(qc.iter()).zip(lambda) {
+                *v += l * qi;
+            }
+        }
+        let basis = side_by_side(self.y.view(), q.view());
+        let t_basis = side_by_side(ty.view(), tq.view());
+        let h = btf_linalg::matmul(basis.t(), t_basis.view());
+        let (theta, v) = btf_linalg::symmetric_eigen(h.view())?;
+        let x = basis.dot(&v.column(0));
+        let ritz = v.slice(s![.., ..TRACKED]).to_owned();
+        self.last = Some(SideProposal { basis, t_basis, ritz, f_n, zp_t_n });
+        Ok((x, theta[0]))
+    }
+
+    /// `orth(z ⊥ Y)`: projected out twice and orthonormalised, twice over (the second
+    /// round removes what rounding in the first left of `Y`).
+    fn orthonormal_complement(&self, mut z: Array2<f64>) -> Array2<f64> {
+        for _ in 0..2 {
+            for _ in 0..2 {
+                let c = btf_linalg::matmul(self.y.t(), z.view());
+                btf_linalg::matmul_into(-1.0, self.y.view(), c.view(), 1.0, z.view_mut());
+            }
+            z = btf_linalg::orthonormalize(z.view());
+        }
+        z
+    }
+
+    /// The last proposal was accepted: its columns `n` (signs `sign·D_N`) join `P`.
+    fn commit(&mut self, n: ArrayView2<'_, f64>, sign: f64) -> Result<()> {
+        let Some(last) = self.last.take() else { return Ok(()) };
+        self.y = btf_linalg::matmul(last.basis.view(), last.ritz.view());
+        self.ty = btf_linalg::matmul(last.t_basis.view(), last.ritz.view());
+        let (p, c) = (self.zp.ncols(), n.ncols());
+        let half = c / 2;
+        // S_P grows by the border [Z_PᵀN; D_N + Nᵀ(Λ − σc)⁻¹N].
+        let mut sp = Array2::<f64>::zeros((p + c, p + c).f());
+        sp.slice_mut(s![..p, ..p]).assign(&self.sp);
+        sp.slice_mut(s![..p, p..]).assign(&last.zp_t_n);
+        sp.slice_mut(s![p.., ..p]).assign(&last.zp_t_n.t());
+        let mut corner = n.t().dot(&last.f_n);
+        for a in 0..c {
+            // Added rows first (+1), removed second (−1), times this side's sign.
+            corner[[a, a]] += sign * if a < half { 1.0 } else { -1.0 };
+        }
+        sp.slice_mut(s![p.., p..]).assign(&corner);
+        self.zp = side_by_side(self.zp.view(), last.f_n.view());
+        // Pseudo-inverse by eigen-decomposition: S_P is symmetric, indefinite, and
+        // singular only if σc is an eigenvalue of T (it is kept below the spectrum).
+        let (mu, vecs) = btf_linalg::symmetric_eigen(sp.view())?;
+        let cut = 1e-13 * mu.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+        let mut scaled = vecs.clone();
+        for (mut col, &m) in scaled.columns_mut().into_iter().zip(&mu) {
+            col *= if m.abs() > cut { 1.0 / m } else { 0.0 };
+        }
+        self.sp_inv = btf_linalg::matmul(scaled.view(), vecs.t());
+        self.sp = sp;
+        Ok(())
+    }
+}
+
+/// `[a, b]` (same row count), column-major.
+fn side_by_side(a: ArrayView2<'_, f64>, b: ArrayView2<'_, f64>) -> Array2<f64> {
+    let mut out = Array2::<f64>::zeros((a.nrows(), a.ncols() + b.ncols()).f());
+    out.slice_mut(s![.., ..a.ncols()]).assign(&a);
+    out.slice_mut(s![.., a.ncols()..]).assign(&b);
+    out
+}
+
+/// Multiplies row `i` of `a` by `f[i]`.
+fn scale_rows(a: &mut Array2<f64>, f: &[f64]) {
+    for (mut row, &fi) in a.rows_mut().into_iter().zip(f) {
+        row *= fi;
+    }
+}
+
+/// What an evaluation must provide beyond the count.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Need {
+    /// The count alone (a Bunch–Kaufman inertia of `S(σ)`).
+    Count,
+    /// Also solves with `T − σ` (Woodbury, from the same factorization).
+    Solve,
+    /// Also the eigenpairs of `S(σ)` (the Newton steps of `bracket_search`).
+    Eigen,
+}
+
 /// One inertia evaluation at `sigma`.
 struct Eval {
     /// `#{eig(T) < σ}`.
     count: usize,
-    /// Eigenvalues of `S(σ)`, ascending.
+    /// Eigenvalues of `S(σ)`, ascending (`Need::Eigen`).
     s_vals: Vec<f64>,
-    /// Their eigenvectors (columns), when asked for.
+    /// Their eigenvectors (columns) (`Need::Eigen`).
     s_vecs: Option<Array2<f64>>,
-    /// `Z = (Λ − σ)⁻¹ W`, when eigenvectors were asked for.
+    /// The factorization of `S(σ)` (`Need::Count`, `Need::Solve`).
+    factor: Option<btf_linalg::SymmetricFactor>,
+    /// `Z = (Λ − σ)⁻¹ W` (`Need::Solve`, `Need::Eigen`).
     z: Option<Array2<f64>>,
-    /// `(Λ − σ)⁻¹` diagonal, when eigenvectors were asked for.
+    /// `(Λ − σ)⁻¹` diagonal (`Need::Solve`, `Need::Eigen`).
     inv: Vec<f64>,
 }
 
@@ -190,7 +422,7 @@ fn evaluate(
     w: ArrayView2<'_, f64>,
     d: &[f64],
     sigma: f64,
-    vectors: bool,
+    need: Need,
 ) -> Result<Eval> {
     EVALS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     // σ exactly on a pole λᵢ: move it up one ulp (the count is of eigenvalues < σ, and
@@ -213,25 +445,27 @@ fn evaluate(
             *o = x * f;
         }
     }
-    // Small products: ndarray's own GEMM (single-threaded, no pool overhead per call).
-    let mut s = w.t().dot(&z);
+    // S is symmetric: its lower triangle only (half the flops of the full product).
+    let mut s = btf_linalg::matmul_symmetric(w.t(), z.view());
     for (a, &da) in d.iter().enumerate() {
         s[[a, a]] += da;
     }
-    let (s_vals, s_vecs) = if vectors {
+    let (positive, s_vals, s_vecs, factor) = if need == Need::Eigen {
         let (v, q) = btf_linalg::symmetric_eigen(s.view())?;
-        (v.to_vec(), Some(q))
+        (v.iter().filter(|&&x| x > 0.0).count(), v.to_vec(), Some(q), None)
     } else {
-        (btf_linalg::symmetric_eigenvalues(s.view())?.to_vec(), None)
+        let f = btf_linalg::SymmetricFactor::new(s.view())?;
+        (f.inertia().positive, Vec::new(), None, Some(f))
     };
-    let positive = s_vals.iter().filter(|&&v| v > 0.0).count();
     let plus = d.iter().filter(|&&x| x > 0.0).count();
+    let keep = need != Need::Count;
     Ok(Eval {
         count: (below + positive).saturating_sub(plus),
         s_vals,
         s_vecs,
-        z: vectors.then_some(z),
-        inv: if vectors { inv } else { Vec::new() },
+        factor,
+        z: keep.then_some(z),
+        inv: if keep { inv } else { Vec::new() },
     })
 }
 
@@ -251,17 +485,24 @@ fn apply(lambda: &[f64], w: ArrayView2<'_, f64>, d: &[f64], x: &Array1<f64>) -> 
 /// `(T − σ)⁻¹ x` by Woodbury from an evaluation at σ:
 /// `(Λ−σ)⁻¹x − Z S(σ)⁻¹ Zᵀ x`, `Z = (Λ−σ)⁻¹W` (`D⁻¹ = D` for `d = ±1`).
 fn solve(e: &Eval, x: &Array1<f64>) -> Option<Array1<f64>> {
-    let (z, v) = (e.z.as_ref()?, e.s_vecs.as_ref()?);
+    let z = e.z.as_ref()?;
     let u: Array1<f64> = x.iter().zip(&e.inv).map(|(a, b)| a * b).collect();
-    let mut c = v.t().dot(&z.t().dot(x));
-    for (ci, &s) in c.iter_mut().zip(&e.s_vals) {
-        if s == 0.0 {
-            return None;
+    let zx = z.t().dot(x);
+    let g = match (&e.factor, &e.s_vecs) {
+        (Some(f), _) => f.solve(zx.view()),
+        (None, Some(v)) => {
+            let mut c = v.t().dot(&zx);
+            for (ci, &s) in c.iter_mut().zip(&e.s_vals) {
+                if s == 0.0 {
+                    return None;
+                }
+                *ci /= s;
+            }
+            v.dot(&c)
         }
-        *ci /= s;
-    }
-    let g = v.dot(&c);
-    Some(u - z.dot(&g))
+        (None, None) => return None,
+    };
+    g.iter().all(|v| v.is_finite()).then(|| u - z.dot(&g))
 }
 
 /// How many of the smallest `λᵢ`'s coordinates the search starts from (the principal
@@ -275,12 +516,9 @@ const PRINCIPAL_COORDINATES: usize = 32;
 /// inertia count, absolute error a few `ε·‖T‖`. `nonneg`: `T` is known to be positive
 /// semi-definite (a Gram matrix), so `0` is a lower bound.
 ///
-/// Rayleigh quotient iteration from the subspace start (`subspace_start`; solves by
-/// Woodbury, `O(k·R)` after each `O(k·R²)` evaluation) usually converges in one step;
-/// the result σ (an upper bound on `λmin`, as every Rayleigh quotient) is accepted only
-/// if the count is 0 just below it. Otherwise
-/// (RQI found another eigenvalue, or stalled) a safeguarded Newton/bisection search on the
-/// count brackets it.
+/// The search ([`search`]) starts from the subspace start (`subspace_start`) on the
+/// principal submatrix of the smallest `λᵢ`; the tracker uses its own start, kept
+/// across steps (`Side`).
 pub fn smallest_eigenvalue(
     lambda: &[f64],
     w: ArrayView2<'_, f64>,
@@ -288,22 +526,7 @@ pub fn smallest_eigenvalue(
     nonneg: bool,
 ) -> Result<f64> {
     let k = lambda.len();
-    let mut order: Vec<usize> = (0..k).collect();
-    order.sort_by(|&a, &b| lambda[a].total_cmp(&lambda[b]));
-    let (mut plus_norm, mut minus_norm) = (0.0f64, 0.0f64);
-    for (a, &da) in d.iter().enumerate() {
-        let nrm: f64 = w.column(a).iter().map(|x| x * x).sum();
-        if da > 0.0 { plus_norm += nrm } else { minus_norm += nrm }
-    }
-    let plus = d.iter().filter(|&&x| x > 0.0).count();
-    let scale = lambda[order[k - 1]].abs().max(lambda[order[0]].abs()) + plus_norm + minus_norm;
-    let margin = 64.0 * f64::EPSILON * scale;
-    let tol = 16.0 * f64::EPSILON * scale;
-    // Weyl: T ⪰ Λ − W₋W₋ᵀ, so λmin(T) ≥ λ₁ − ‖W₋‖²_F; and ≥ 0 for a Gram matrix.
-    let mut lo = lambda[order[0]] - minus_norm - margin;
-    if nonneg {
-        lo = lo.max(-margin);
-    }
+    let order = ascending(lambda);
     // Cauchy: λmin(T) ≤ λmin of any principal submatrix; take the one on the m smallest λᵢ.
     let m = k.min(PRINCIPAL_COORDINATES);
     let idx = &order[..m];
@@ -320,30 +543,74 @@ pub fn smallest_eigenvalue(
         sub[[ii, ii]] += lambda[i];
     }
     let (theta, y) = btf_linalg::symmetric_eigen(sub.view())?;
-    let mut hi = theta[0] + margin;
-    if plus < k {
-        hi = hi.min(lambda[order[plus]] + margin);
-    }
     if m == k {
         // The "submatrix" is T itself.
         return Ok(theta[0]);
     }
-
-    // Rayleigh quotient iteration, from the subspace start below.
     let mut x = subspace_start(lambda, w, d, idx, &sub, theta[0]);
-    if x.iter().all(|v| v.is_finite()) && x.dot(&x) > 0.0 {
-        let nrm = x.dot(&x).sqrt();
-        x /= nrm;
-    } else {
+    if !(x.iter().all(|v| v.is_finite()) && x.dot(&x) > 0.0) {
         x = Array1::<f64>::zeros(k);
         for (ii, &i) in idx.iter().enumerate() {
             x[i] = y[[ii, 0]];
         }
     }
+    search(lambda, w, d, nonneg, x, theta[0])
+}
+
+/// Indices of `lambda` in ascending order of value.
+fn ascending(lambda: &[f64]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..lambda.len()).collect();
+    order.sort_by(|&a, &b| lambda[a].total_cmp(&lambda[b]));
+    order
+}
+
+/// The certified search for `λmin(T)` from a start vector `x` (any scaling) and a known
+/// upper bound `upper` (a Ritz value or a principal submatrix's eigenvalue).
+///
+/// Rayleigh quotient iteration (solves by Woodbury, `O(k·R)` after each `O(k·R²)`
+/// evaluation) usually converges in one step from a good start; the result σ (an upper
+/// bound on `λmin`, as every Rayleigh quotient) is accepted only if the count is 0 just
+/// below it. Otherwise (RQI found another eigenvalue, or stalled) a safeguarded
+/// Newton/bisection search on the count brackets it.
+fn search(
+    lambda: &[f64],
+    w: ArrayView2<'_, f64>,
+    d: &[f64],
+    nonneg: bool,
+    mut x: Array1<f64>,
+    upper: f64,
+) -> Result<f64> {
+    let k = lambda.len();
+    let order = ascending(lambda);
+    let (mut plus_norm, mut minus_norm) = (0.0f64, 0.0f64);
+    for (a, &da) in d.iter().enumerate() {
+        let nrm: f64 = w.column(a).iter().map(|x| x * x).sum();
+        if da > 0.0 { plus_norm += nrm } else { minus_norm += nrm }
+    }
+    let plus = d.iter().filter(|&&x| x > 0.0).count();
+    let scale = lambda[order[k - 1]].abs().max(lambda[order[0]].abs()) + plus_norm + minus_norm;
+    let margin = 64.0 * f64::EPSILON * scale;
+    let tol = 16.0 * f64::EPSILON * scale;
+    // Weyl: T ⪰ Λ − W₋W₋ᵀ, so λmin(T) ≥ λ₁ − ‖W₋‖²_F; and ≥ 0 for a Gram matrix.
+    let mut lo = lambda[order[0]] - minus_norm - margin;
+    if nonneg {
+        lo = lo.max(-margin);
+    }
+    // Interlacing: `plus` positive rank-one terms (and any negative ones) leave
+    // λmin(T) ≤ λ₍plus+1₎; and the caller's bound.
+    let mut hi = upper + margin;
+    if plus < k {
+        hi = hi.min(lambda[order[plus]] + margin);
+    }
+    let nrm = x.dot(&x).sqrt();
+    if !(nrm.is_finite() && nrm > 0.0) {
+        return bracket_search(lambda, w, d, lo, hi, tol, margin);
+    }
+    x /= nrm;
     // Any Rayleigh quotient is an upper bound on λmin(T).
     let mut sigma = x.dot(&apply(lambda, w, d, &x));
     for _ in 0..8 {
-        let e = evaluate(lambda, w, d, sigma, true)?;
+        let e = evaluate(lambda, w, d, sigma, Need::Solve)?;
         if e.count == 0 {
             lo = lo.max(sigma);
         } else {
@@ -371,7 +638,7 @@ pub fn smallest_eigenvalue(
         if !(sigma - delta > lo - margin && sigma <= hi + margin) {
             break;
         }
-        if evaluate(lambda, w, d, sigma - delta, false)?.count == 0 {
+        if evaluate(lambda, w, d, sigma - delta, Need::Count)?.count == 0 {
             return Ok(sigma);
         }
         hi = hi.min(sigma - delta);
@@ -468,7 +735,7 @@ fn bracket_search(
     let mut evals = 0;
     while hi - lo > tol && evals < 300 {
         evals += 1;
-        let e = evaluate(lambda, w, d, sigma, true)?;
+        let e = evaluate(lambda, w, d, sigma, Need::Eigen)?;
         if e.count == 0 {
             lo = sigma;
             if sigma >= hi {

@@ -12,13 +12,21 @@ use common::{hemi, random_model};
 
 #[test]
 fn fast_and_naive_agree_step_by_step() {
-    for (kind, k, ns, seed) in
-        [(ModelKind::Abrdf, 12, 20, 1u64), (ModelKind::Abtf { patch: 2 }, 24, 9, 2)]
-    {
+    // k = 12 and 24 take the small-k path (the principal submatrix is all of T); k = 64
+    // the tracked search start, with up to 40 pending columns (5 accepts between
+    // rebases), so the bordered updates of the start are checked too.
+    for (kind, k, ns, seed, pending) in [
+        (ModelKind::Abrdf, 12, 20, 1u64, None),
+        (ModelKind::Abtf { patch: 2 }, 24, 9, 2, None),
+        (ModelKind::Abtf { patch: 2 }, 64, 24, 3, Some(40)),
+    ] {
         let model = random_model(kind, hemi(), k, seed);
         let rows = Arc::new(PairRows::new(&model));
         let mut naive = Alg1Run::new(rows.clone(), ns, 7, Alg1Method::Naive).unwrap();
         let mut fast = Alg1Run::new(rows, ns, 7, Alg1Method::Fast).unwrap();
+        if let Some(limit) = pending {
+            fast.set_pending_limit(limit).unwrap();
+        }
         // κ of these sets is O(10); the f64 SVD gives σ to a few ε·σmax·√k, the Gram
         // eigenvalues λ to ~k·ε·λmax, so κ agrees to ~k·ε·κ² ≈ 1e-11 relative here.
         let tol = 1e-9;
