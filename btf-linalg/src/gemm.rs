@@ -45,41 +45,74 @@ pub fn matmul_tall<T: Real>(a: ArrayView2<'_, T>, b: ArrayView2<'_, T>) -> Array
 pub const TALL_ROW_MAJOR_FROM: usize = 20_000;
 
 /// `a · b` for a product known to be symmetric (such as `Wᵀ·(F·W)` with `F` diagonal):
-/// only the lower triangle is computed (half the flops, faer's triangular-output GEMM on
-/// the global pool), then mirrored. Column-major.
+/// only the lower triangle is computed ([`matmul_lower_into`], half the flops), then
+/// mirrored. Column-major.
 ///
 /// # Panics
 /// If the shapes do not agree or the product is not square.
 #[track_caller]
 pub fn matmul_symmetric<T: Real>(a: ArrayView2<'_, T>, b: ArrayView2<'_, T>) -> Array2<T> {
-    use faer::linalg::matmul::triangular::{BlockStructure, matmul};
-
-    use crate::view::{mat_mut, mat_ref};
-
-    let (m, k) = a.dim();
-    let (k2, n) = b.dim();
-    assert!(
-        k == k2 && m == n,
-        "matmul_symmetric: a is {m}×{k}, b is {k2}×{n}; need inner dimensions equal, result square"
-    );
+    let (m, n) = (a.nrows(), b.ncols());
     let mut c = Array2::<T>::zeros((m, n).f());
-    matmul(
-        mat_mut(c.view_mut()),
-        BlockStructure::TriangularLower,
-        faer::Accum::Replace,
-        mat_ref(a),
-        BlockStructure::Rectangular,
-        mat_ref(b),
-        BlockStructure::Rectangular,
-        T::one(),
-        faer::Par::rayon(0),
-    );
+    matmul_lower_into(T::one(), a, b, T::zero(), c.view_mut());
     for j in 1..n {
         for i in 0..j {
             c[[i, j]] = c[[j, i]];
         }
     }
     c
+}
+
+/// The lower triangle (diagonal included) of `c ← alpha · a · b + beta · c`, in place;
+/// the strict upper triangle of `c` is neither read nor written. For symmetric updates
+/// (`G += X·D·Xᵀ`) whose consumers read only the lower triangle, such as
+/// [`crate::symmetric_eigen`]: half the flops and memory traffic of [`matmul_into`].
+/// faer's triangular-output GEMM on the global pool (also with the `openblas` feature).
+///
+/// # Panics
+/// If the shapes do not agree or `c` is not square.
+#[track_caller]
+pub fn matmul_lower_into<T: Real>(
+    alpha: T,
+    a: ArrayView2<'_, T>,
+    b: ArrayView2<'_, T>,
+    beta: T,
+    mut c: ArrayViewMut2<'_, T>,
+) {
+    use faer::linalg::matmul::triangular::{BlockStructure, matmul};
+
+    use crate::view::{mat_mut, mat_ref};
+
+    let (m, k) = a.dim();
+    let (k2, n) = b.dim();
+    let (m2, n2) = c.dim();
+    assert!(
+        k == k2 && m == n && m2 == m && n2 == n,
+        "matmul_lower_into: a is {m}×{k}, b is {k2}×{n}, c is {m2}×{n2}; need a·b square and the shape of c"
+    );
+    let accum = if beta == T::zero() {
+        faer::Accum::Replace
+    } else {
+        if beta != T::one() {
+            for j in 0..n {
+                for i in j..n {
+                    c[[i, j]] *= beta;
+                }
+            }
+        }
+        faer::Accum::Add
+    };
+    matmul(
+        mat_mut(c),
+        BlockStructure::TriangularLower,
+        accum,
+        mat_ref(a),
+        BlockStructure::Rectangular,
+        mat_ref(b),
+        BlockStructure::Rectangular,
+        alpha,
+        faer::Par::rayon(0),
+    );
 }
 
 /// `c ← alpha · a · b + beta · c`, in place, any strides.

@@ -43,7 +43,9 @@ pub use decomp::{
     symmetric_eigenvalues, thin_qr, thin_svd, well_conditioned_basis,
 };
 pub use error::{Error, Result};
-pub use gemm::{TALL_ROW_MAJOR_FROM, matmul, matmul_into, matmul_symmetric, matmul_tall};
+pub use gemm::{
+    TALL_ROW_MAJOR_FROM, matmul, matmul_into, matmul_lower_into, matmul_symmetric, matmul_tall,
+};
 pub use indefinite::{Inertia, SymmetricFactor};
 pub use randomized::truncated_svd_randomized;
 pub use real::Real;

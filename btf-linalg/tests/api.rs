@@ -14,8 +14,9 @@
 
 use btf_linalg::{
     Error, Inertia, Real, SymmetricFactor, ThinSvd, condition_number, matmul, matmul_into,
-    matmul_symmetric, orthonormalize, pseudo_inverse, singular_values, solve_least_squares,
-    symmetric_eigen, symmetric_eigenvalues, thin_qr, thin_svd, truncated_svd_randomized,
+    matmul_lower_into, matmul_symmetric, orthonormalize, pseudo_inverse, singular_values,
+    solve_least_squares, symmetric_eigen, symmetric_eigenvalues, thin_qr, thin_svd,
+    truncated_svd_randomized,
 };
 use ndarray::{Array1, Array2, ArrayView2, ShapeBuilder, array, s};
 use proptest::prelude::*;
@@ -426,6 +427,29 @@ proptest! {
         let full = matmul(q.view(), qm.view());
         // The same dot products in both (lower triangle), mirrored above it.
         prop_assert!(max_abs_diff(&sym, &full) <= 2.0 * C * n as f64 * f64::EPSILON * fro(&a));
+    }
+}
+
+#[test]
+fn lower_update_touches_only_the_lower_triangle() {
+    // G + X·D·Xᵀ on the lower triangle; NaN above the diagonal stays as it was, unread.
+    let x = Array2::from_shape_fn((5, 3), |(i, j)| (i * 3 + j) as f64 * 0.25 - 1.0);
+    let mut signed = x.clone();
+    signed.column_mut(2).mapv_inplace(|v| -v);
+    let mut g =
+        Array2::from_shape_fn((5, 5), |(i, j)| if i >= j { (i + j) as f64 } else { f64::NAN });
+    let expected =
+        naive(x.view(), signed.t()) * 2.0 + g.mapv(|v| if v.is_nan() { 0.0 } else { v * 0.5 });
+    matmul_lower_into(2.0, x.view(), signed.t(), 0.5, g.view_mut());
+    for i in 0..5 {
+        for j in 0..5 {
+            if i >= j {
+                // A 3-term dot product and one scaling: exact to a few ulps of the entries.
+                assert!((g[[i, j]] - expected[[i, j]]).abs() <= 1e-14, "({i}, {j})");
+            } else {
+                assert!(g[[i, j]].is_nan(), "({i}, {j}) written");
+            }
+        }
     }
 }
 

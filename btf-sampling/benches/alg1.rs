@@ -19,7 +19,9 @@ use btf_io::Sampling;
 use btf_model::{ChannelModel, ModelKind};
 use btf_sampling::PairRows;
 use btf_sampling::alg1::{Alg1Method, Alg1Run};
-use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{
+    BenchmarkId, Criterion, SamplingMode, Throughput, criterion_group, criterion_main,
+};
 use ndarray::{Array1, Array2, ShapeBuilder};
 use rand::{Rng, SeedableRng};
 
@@ -50,10 +52,13 @@ fn bench(c: &mut Criterion) {
         .collect();
     let ns = 1369;
     let mut group = c.benchmark_group("alg1");
+    // Flat: every sample runs the same number of steps, so each covers a like share of
+    // the rebases (one per ~16 accepts) instead of the first samples seeing none.
     group
         .sample_size(10)
+        .sampling_mode(SamplingMode::Flat)
         .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(8));
+        .measurement_time(Duration::from_secs(12));
     group.throughput(Throughput::Elements(1));
     for k in sizes {
         let rows = rows_for(k);

@@ -185,18 +185,18 @@ impl KappaTracker for FastKappa {
     fn commit(&mut self) -> Result<()> {
         let Some((slot, added, kappa)) = self.proposal.take() else { return Ok(()) };
         let t = self.rows.texels();
-        // `x` still holds the proposal's rows (propose filled it).
-        let a = self.x.slice(s![.., ..t]);
-        let b = self.x.slice(s![.., t..]);
-        btf_linalg::matmul_into(1.0, a, a.t(), 1.0, self.gram.view_mut());
-        btf_linalg::matmul_into(-1.0, b, b.t(), 1.0, self.gram.view_mut());
+        // `x` still holds the proposal's rows (propose filled it): G += A·Aᵀ − B·Bᵀ in one
+        // pass over the lower triangle, the only part the rebase reads.
+        let mut signed = self.x.clone();
+        signed.slice_mut(s![.., t..]).mapv_inplace(|v| -v);
+        btf_linalg::matmul_lower_into(1.0, self.x.view(), signed.t(), 1.0, self.gram.view_mut());
         self.selected[slot] = added;
-        if let Some(sides) = &mut self.sides {
+        if let Some([low, high]) = &mut self.sides {
             let p = self.pending_cols;
             let w_new = self.w.slice(s![.., p..p + 2 * t]);
-            for (side, sign) in sides.iter_mut().zip([1.0, -1.0]) {
-                side.commit(w_new, sign)?;
-            }
+            let (a, b) = rayon::join(|| low.commit(w_new, 1.0), || high.commit(w_new, -1.0));
+            a?;
+            b?;
         }
         // The proposal's κ, not the rebase's: equal to rounding, and keeping it makes the
         // tracked κ exactly monotone.
@@ -222,7 +222,8 @@ const TRACKED: usize = 32;
 /// plus `(T − σc)⁻¹N` for a fixed shift `σc` just below the spectrum. So the side keeps
 /// `Y` (k×32, orthonormal: the lowest Ritz vectors of `T`, starting as the unit vectors of
 /// the 32 smallest `λᵢ` at a rebase) and `TY`, and solves with `T − σc` by Woodbury from
-/// `Z_P = (Λ − σc)⁻¹P` and `S_P = D_P + Pᵀ(Λ − σc)⁻¹P`, grown by a border per accept.
+/// `Z_P = (Λ − σc)⁻¹P` and `S_P⁻¹`, `S_P = D_P + Pᵀ(Λ − σc)⁻¹P`, grown by a border per
+/// accept.
 /// The start of a proposal is the lowest Ritz vector of the new matrix on
 /// `[Y, orth((T − σc)⁻¹N ⊥ Y)]` (32 + 2p² columns), and an accepted proposal's Ritz
 /// vectors become the new `Y`. Every step costs `O(k·R·p²)` instead of a `k×R` QR and
@@ -232,8 +233,7 @@ struct Side {
     inv: Vec<f64>,
     /// `Z_P = (Λ − σc)⁻¹P`, k × pending.
     zp: Array2<f64>,
-    /// `S_P(σc)` and its (pseudo-)inverse, pending × pending.
-    sp: Array2<f64>,
+    /// `S_P(σc)⁻¹`, pending × pending.
     sp_inv: Array2<f64>,
     /// The tracked basis `Y` and `T·Y`, k × TRACKED.
     y: Array2<f64>,
@@ -274,7 +274,6 @@ impl Side {
         Side {
             inv,
             zp: Array2::zeros((k, 0).f()),
-            sp: Array2::zeros((0, 0).f()),
             sp_inv: Array2::zeros((0, 0).f()),
             y,
             ty,
@@ -349,28 +348,34 @@ impl Side {
         self.ty = btf_linalg::matmul(last.t_basis.view(), last.ritz.view());
         let (p, c) = (self.zp.ncols(), n.ncols());
         let half = c / 2;
-        // S_P grows by the border [Z_PᵀN; D_N + Nᵀ(Λ − σc)⁻¹N].
-        let mut sp = Array2::<f64>::zeros((p + c, p + c).f());
-        sp.slice_mut(s![..p, ..p]).assign(&self.sp);
-        sp.slice_mut(s![..p, p..]).assign(&last.zp_t_n);
-        sp.slice_mut(s![p.., ..p]).assign(&last.zp_t_n.t());
-        let mut corner = n.t().dot(&last.f_n);
+        // S_P grows by the border [Z_PᵀN; C], C = D_N + Nᵀ(Λ − σc)⁻¹N; its inverse by
+        // the Schur complement X = C − (Z_PᵀN)ᵀ S_P⁻¹ (Z_PᵀN), O(p²·c) instead of O(p³).
+        let mut schur = n.t().dot(&last.f_n);
         for a in 0..c {
             // Added rows first (+1), removed second (−1), times this side's sign.
-            corner[[a, a]] += sign * if a < half { 1.0 } else { -1.0 };
+            schur[[a, a]] += sign * if a < half { 1.0 } else { -1.0 };
         }
-        sp.slice_mut(s![p.., p..]).assign(&corner);
-        self.zp = side_by_side(self.zp.view(), last.f_n.view());
-        // Pseudo-inverse by eigen-decomposition: S_P is symmetric, indefinite, and
-        // singular only if σc is an eigenvalue of T (it is kept below the spectrum).
-        let (mu, vecs) = btf_linalg::symmetric_eigen(sp.view())?;
+        let e = self.sp_inv.dot(&last.zp_t_n);
+        schur -= &last.zp_t_n.t().dot(&e);
+        // X is symmetric, indefinite, and singular only if σc is an eigenvalue of the new
+        // T (it is kept below the spectrum): a pseudo-inverse by eigen-decomposition.
+        let (mu, vecs) = btf_linalg::symmetric_eigen(schur.view())?;
         let cut = 1e-13 * mu.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
         let mut scaled = vecs.clone();
         for (mut col, &m) in scaled.columns_mut().into_iter().zip(&mu) {
             col *= if m.abs() > cut { 1.0 / m } else { 0.0 };
         }
-        self.sp_inv = btf_linalg::matmul(scaled.view(), vecs.t());
-        self.sp = sp;
+        let x_inv = scaled.dot(&vecs.t());
+        let e_x = e.dot(&x_inv);
+        let mut inv = Array2::<f64>::zeros((p + c, p + c).f());
+        let mut top = self.sp_inv.clone();
+        btf_linalg::matmul_into(1.0, e_x.view(), e.t(), 1.0, top.view_mut());
+        inv.slice_mut(s![..p, ..p]).assign(&top);
+        inv.slice_mut(s![..p, p..]).assign(&(-&e_x));
+        inv.slice_mut(s![p.., ..p]).assign(&(-&e_x.t()));
+        inv.slice_mut(s![p.., p..]).assign(&x_inv);
+        self.sp_inv = inv;
+        self.zp = side_by_side(self.zp.view(), last.f_n.view());
         Ok(())
     }
 }
