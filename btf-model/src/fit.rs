@@ -147,11 +147,13 @@ impl EmPcaParams {
             }
             previous = Some(err2);
             // E-step (U orthonormal: C = UᵀD), then the M-step's span.
-            // orth(Cᵀ) only needs to be well conditioned (the span is what matters); U is
-            // orthonormal for the stopping rule and C = UᵀD.
+            // orth(Cᵀ) only needs to be well conditioned (the span is what matters). U must
+            // be orthonormal for the stopping rule and C = UᵀD, but to f32 rounding only:
+            // one CholeskyQR pass in f64 leaves `UᵀU − I` at `ε₆₄·κ²(D·Q_C)`, below f32's ε
+            // for κ up to 10⁴ (and falls back to Householder when the Cholesky breaks down).
             let c = matmul(u.t(), data);
             let qc = well_conditioned_basis(c.t());
-            u = orthonormalize(matmul_tall(data, qc.view()).view());
+            u = well_conditioned_basis(matmul_tall(data, qc.view()).view());
             iterations += 1;
         }
         log::debug!("EM-PCA {n}×{m} → {k}: {iterations} iterations, converged {converged}");

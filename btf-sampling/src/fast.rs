@@ -25,14 +25,15 @@
 //! plus `span((Λ − σ₀)⁻¹W)` (`subspace_start`; from the principal submatrix's vector
 //! alone it converged to a neighbour of `λmin` in 37 of 100 steps when the smallest
 //! eigenvalues were clustered). A Rayleigh quotient is never below `λmin(T)`, so its
-//! value σ is an upper bound, and a count of 0 at `σ − δ` certifies `λmin ∈ [σ − δ, σ]`. If the certificate fails (RQI found another eigenvalue, or
-//! stalled), a Newton step on the eigenvalue of `S(σ)` that crosses zero (eigenvalues of
-//! `S` grow with σ: `S′ = Wᵀ(Λ−σ)⁻²W ⪰ 0`), safeguarded by bisection, searches a bracket
-//! from Weyl's and Cauchy's bounds. Unlike Lanczos or LOBPCG this
-//! cannot settle on the wrong eigenvalue. `λmax` is the same search on `−T`, run on the
-//! other core (`rayon::join`).
+//! value σ is an upper bound, and a count of 0 at `σ − δ` certifies `λmin ∈ [σ − δ, σ]`.
+//! If the certificate fails (RQI found another eigenvalue, or stalled), a Newton step on
+//! the eigenvalue of `S(σ)` that crosses zero (eigenvalues of `S` grow with σ:
+//! `S′ = Wᵀ(Λ−σ)⁻²W ⪰ 0`), safeguarded by bisection, searches a bracket from Weyl's
+//! bound and the start's Ritz value. Unlike Lanczos or LOBPCG this cannot settle on the wrong eigenvalue.
+//! `λmax` is the same search on `−T`, run on the other core (`rayon::join`).
 //!
-//! An accepted swap appends its columns to `P` and updates `G` (two rank-p² GEMMs); when
+//! An accepted swap appends its columns to `P` and updates `G` (one pass over its lower
+//! triangle) and the two search starts (`Side::commit`, `O(k·p²·32 + R²·p²)`); when
 //! `P` has more than `min(MAX_PENDING_RANK, k/5)` columns, `G` is re-diagonalised (the only
 //! `O(k³)` step). A rejected swap costs the GEMM and four `O(k·R²)` evaluations.
 
