@@ -65,6 +65,9 @@ pub struct FastKappa {
     q: Array2<f64>,
     lambda: Vec<f64>,
     neg_lambda: Vec<f64>,
+    /// Indices of `lambda` ascending, and of `neg_lambda` ascending (the reverse).
+    order: Vec<usize>,
+    neg_order: Vec<usize>,
     kappa: f64,
     /// `[P, proposal]`: k × (pending + 2p²) columns, pending first.
     w: Array2<f64>,
@@ -90,6 +93,8 @@ impl FastKappa {
             q: Array2::zeros((0, 0)),
             lambda: Vec::new(),
             neg_lambda: Vec::new(),
+            order: Vec::new(),
+            neg_order: Vec::new(),
             kappa: 0.0,
             w: Array2::zeros((k, 0).f()),
             d: Vec::new(),
@@ -108,13 +113,16 @@ impl FastKappa {
         let (lambda, q) = btf_linalg::symmetric_eigen(self.gram.view())?;
         self.lambda = lambda.to_vec();
         self.neg_lambda = self.lambda.iter().map(|&l| -l).collect();
+        self.order = ascending(&self.lambda);
+        self.neg_order = self.order.iter().rev().copied().collect();
         self.q = q;
         let (k, t) = (self.rows.components(), self.rows.texels());
         self.w = Array2::zeros((k, self.pending_limit + 4 * t).f());
         self.d.clear();
         self.pending_cols = 0;
-        self.sides =
-            (k >= TRACKED + 4 * t).then(|| [Side::new(&self.lambda), Side::new(&self.neg_lambda)]);
+        self.sides = (k >= TRACKED + 4 * t).then(|| {
+            [Side::new(&self.lambda, &self.order), Side::new(&self.neg_lambda, &self.neg_order)]
+        });
         Ok(())
     }
 
@@ -156,14 +164,15 @@ impl KappaTracker for FastKappa {
             Some([low, high]) => {
                 // The two extremes are independent searches: one per core.
                 let (lambda, neg_lambda, d) = (&self.lambda, &self.neg_lambda, &self.d);
+                let (order, neg_order) = (&self.order, &self.neg_order);
                 let (lmin, lmax) = rayon::join(
                     || -> Result<f64> {
                         let (x, ritz) = low.start(lambda, w, d, p)?;
-                        search(lambda, w, d, true, x, ritz)
+                        search(lambda, order, w, d, true, x, ritz)
                     },
                     || -> Result<f64> {
                         let (x, ritz) = high.start(neg_lambda, w, &neg_d, p)?;
-                        Ok(-search(neg_lambda, w, &neg_d, false, x, ritz)?)
+                        Ok(-search(neg_lambda, neg_order, w, &neg_d, false, x, ritz)?)
                     },
                 );
                 (lmin?, lmax?)
@@ -255,11 +264,10 @@ struct SideProposal {
 }
 
 impl Side {
-    /// The side right after a rebase: `T = Λ` (this side's `λ`), `Y` the unit vectors of
-    /// the smallest `λᵢ`.
-    fn new(lambda: &[f64]) -> Self {
+    /// The side right after a rebase: `T = Λ` (this side's `λ`, indices ascending in
+    /// `order`), `Y` the unit vectors of the smallest `λᵢ`.
+    fn new(lambda: &[f64], order: &[usize]) -> Self {
         let k = lambda.len();
-        let order = ascending(lambda);
         let (low, spread) = (lambda[order[0]], lambda[order[TRACKED - 1]] - lambda[order[0]]);
         let scale = lambda[order[0]].abs().max(lambda[order[k - 1]].abs());
         // Below the spectrum by a fraction of the tracked cluster's width: T − σc stays
@@ -293,11 +301,7 @@ impl Side {
     ) -> Result<(Array1<f64>, f64)> {
         let n = w.slice(s![.., p..]);
         let mut f_n = n.to_owned();
-        for mut col in f_n.columns_mut() {
-            for (v, &f) in col.iter_mut().zip(&self.inv) {
-                *v *= f;
-            }
-        }
+        scale_rows(&mut f_n, &self.inv);
         // (T − σc)⁻¹N = F·N − Z_P S_P⁻¹ Z_Pᵀ N.
         let zp_t_n = btf_linalg::matmul(self.zp.t(), n);
         let mut z = f_n.clone();
@@ -306,19 +310,12 @@ impl Side {
             btf_linalg::matmul_into(-1.0, self.zp.view(), g.view(), 1.0, z.view_mut());
         }
         let q = self.orthonormal_complement(z);
-        // T_new·Y = T·Y + N D_N (NᵀY); T_new·Q = ΛQ + W D (WᵀQ).
+        // T_new·Y = T·Y + N D_N (NᵀY).
         let mut nty = btf_linalg::matmul(n.t(), self.y.view());
         scale_rows(&mut nty, &d[p..]);
         let mut ty = self.ty.clone();
         btf_linalg::matmul_into(1.0, n, nty.view(), 1.0, ty.view_mut());
-        let mut wtq = btf_linalg::matmul(w.t(), q.view());
-        scale_rows(&mut wtq, d);
-        let mut tq = btf_linalg::matmul(w, wtq.view());
-        for (mut col, qc) in tq.columns_mut().into_iter().zip(q.columns()) {
-            for ((v, &qi), &l) in col.iter_mut().zip(qc.iter()).zip(lambda) {
-                *v += l * qi;
-            }
-        }
+        let tq = apply_to_columns(lambda, w, d, q.view());
         let basis = side_by_side(self.y.view(), q.view());
         let t_basis = side_by_side(ty.view(), tq.view());
         let h = btf_linalg::matmul(basis.t(), t_basis.view());
@@ -488,6 +485,24 @@ fn apply(lambda: &[f64], w: ArrayView2<'_, f64>, d: &[f64], x: &Array1<f64>) -> 
     y
 }
 
+/// `T·Q = ΛQ + W·(D·(WᵀQ))` for a block of columns `Q`.
+fn apply_to_columns(
+    lambda: &[f64],
+    w: ArrayView2<'_, f64>,
+    d: &[f64],
+    q: ArrayView2<'_, f64>,
+) -> Array2<f64> {
+    let mut wtq = btf_linalg::matmul(w.t(), q);
+    scale_rows(&mut wtq, d);
+    let mut tq = btf_linalg::matmul(w, wtq.view());
+    for (mut col, qc) in tq.columns_mut().into_iter().zip(q.columns()) {
+        for ((v, &qi), &l) in col.iter_mut().zip(qc.iter()).zip(lambda) {
+            *v += l * qi;
+        }
+    }
+    tq
+}
+
 /// `(T − σ)⁻¹ x` by Woodbury from an evaluation at σ:
 /// `(Λ−σ)⁻¹x − Z S(σ)⁻¹ Zᵀ x`, `Z = (Λ−σ)⁻¹W` (`D⁻¹ = D` for `d = ±1`).
 fn solve(e: &Eval, x: &Array1<f64>) -> Option<Array1<f64>> {
@@ -560,7 +575,7 @@ pub fn smallest_eigenvalue(
             x[i] = y[[ii, 0]];
         }
     }
-    search(lambda, w, d, nonneg, x, theta[0])
+    search(lambda, &order, w, d, nonneg, x, theta[0])
 }
 
 /// Indices of `lambda` in ascending order of value.
@@ -571,7 +586,8 @@ fn ascending(lambda: &[f64]) -> Vec<usize> {
 }
 
 /// The certified search for `λmin(T)` from a start vector `x` (any scaling) and a known
-/// upper bound `upper` (a Ritz value or a principal submatrix's eigenvalue).
+/// upper bound `upper` (a Ritz value or a principal submatrix's eigenvalue); `order`
+/// holds the indices of `lambda` ascending.
 ///
 /// Rayleigh quotient iteration (solves by Woodbury, `O(k·R)` after each `O(k·R²)`
 /// evaluation) usually converges in one step from a good start; the result σ (an upper
@@ -580,6 +596,7 @@ fn ascending(lambda: &[f64]) -> Vec<usize> {
 /// Newton/bisection search on the count brackets it.
 fn search(
     lambda: &[f64],
+    order: &[usize],
     w: ArrayView2<'_, f64>,
     d: &[f64],
     nonneg: bool,
@@ -587,7 +604,6 @@ fn search(
     upper: f64,
 ) -> Result<f64> {
     let k = lambda.len();
-    let order = ascending(lambda);
     let (mut plus_norm, mut minus_norm) = (0.0f64, 0.0f64);
     for (a, &da) in d.iter().enumerate() {
         let nrm: f64 = w.column(a).iter().map(|x| x * x).sum();
@@ -687,15 +703,7 @@ fn subspace_start(
         z.row_mut(i).fill(0.0);
     }
     let q = btf_linalg::orthonormalize(z.view());
-    // T·Q = ΛQ + W·(D·(WᵀQ)).
-    let mut wtq = btf_linalg::matmul(w.t(), q.view());
-    for (mut row, &da) in wtq.rows_mut().into_iter().zip(d) {
-        row *= da;
-    }
-    let mut tq = btf_linalg::matmul(w, wtq.view());
-    for ((i, j), v) in tq.indexed_iter_mut() {
-        *v += lambda[i] * q[[i, j]];
-    }
+    let tq = apply_to_columns(lambda, w, d, q.view());
     let hqq = btf_linalg::matmul(q.t(), tq.view());
     let n = m + q.ncols();
     let mut h = Array2::<f64>::zeros((n, n).f());
