@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # The project's test command (README): every test, doc test and example of the workspace,
 # with benches run once each in test mode so they cannot rot.
-# Tests that need an outside tool (the btf-extractor interop check) install it themselves
-# through scripts/ on first use.
+# Then the README's two commands as a new user runs them, one after the other in one clone
+# (scripts/new-user.sh). Tests that need an outside tool (the btf-extractor interop check)
+# install it themselves through scripts/ on first use.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-2}" RAYON_NUM_THREADS="${RAYON_NUM_THREADS:-2}"
 cargo test --workspace --all-targets
 cargo test --workspace --doc
+# What a new user does in one clone: the demo twice (it resumes), then cargo again.
+./scripts/new-user.sh

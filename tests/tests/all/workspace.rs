@@ -142,3 +142,70 @@ fn every_crate_inherits_workspace_settings() {
         );
     }
 }
+
+/// The workspace names its members one by one: with a glob (`btf-*`), a folder the tool
+/// writes into the checkout, such as the demo's `./btf-demo/`, is taken for a crate and
+/// every later cargo command fails. Every crate folder at the root must be listed.
+#[test]
+fn workspace_members_are_named_explicitly() {
+    let root = workspace_root();
+    let manifest = std::fs::read_to_string(root.join("Cargo.toml")).unwrap();
+    let start = manifest.find("members = [").expect("Cargo.toml lists members");
+    let end = start + manifest[start..].find(']').expect("members list closes");
+    let members: BTreeSet<String> = manifest[start + "members = [".len()..end]
+        .lines()
+        .map(|l| l.split('#').next().unwrap())
+        .flat_map(|l| l.split(','))
+        .map(|m| m.trim().trim_matches('"').to_string())
+        .filter(|m| !m.is_empty())
+        .collect();
+    for m in &members {
+        assert!(!m.contains(['*', '?', '[']), "workspace member {m:?} is a glob; name each crate");
+    }
+    let mut unlisted = Vec::new();
+    for entry in std::fs::read_dir(&root).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        // fuzz/ is a workspace of its own (cargo fuzz needs nightly).
+        if path.join("Cargo.toml").is_file() && name != "fuzz" && !members.contains(&name) {
+            unlisted.push(name);
+        }
+    }
+    assert!(unlisted.is_empty(), "crate folders missing from [workspace] members: {unlisted:?}");
+}
+
+/// Every folder the tool or the project's scripts write inside a checkout by default is
+/// ignored by git, so a demo or a test run leaves `git status` clean.
+#[test]
+fn default_outputs_are_ignored_by_git() {
+    let root = workspace_root();
+    let outputs = [
+        "btf-demo/report.md",
+        "btf-cli/btf-demo/report.md",
+        "target/experiments/paper/quick/spec.json",
+        ".venv-interop/bin/python",
+        ".venv-py/bin/python",
+        ".venv-sklearn/bin/python",
+        "model.safetensors.partial-4242",
+        "fuzz/target/x",
+        "fuzz/artifacts/header/crash-0",
+    ];
+    let out = Command::new("git")
+        .args(["check-ignore", "--no-index", "--stdin", "-v", "-n"])
+        .current_dir(&root)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .and_then(|mut child| {
+            use std::io::Write;
+            child.stdin.take().unwrap().write_all(outputs.join("\n").as_bytes())?;
+            child.wait_with_output()
+        })
+        .expect("git check-ignore runs");
+    let text = String::from_utf8_lossy(&out.stdout);
+    // With -v -n every path gets a line; an unmatched one starts with "::".
+    let unignored: Vec<&str> =
+        text.lines().filter(|l| l.starts_with("::")).map(|l| l[2..].trim()).collect();
+    assert_eq!(text.lines().count(), outputs.len(), "git check-ignore answered:\n{text}");
+    assert!(unignored.is_empty(), "default outputs not covered by .gitignore: {unignored:?}");
+}
