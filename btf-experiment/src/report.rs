@@ -29,6 +29,19 @@ fn pct(v: f64) -> String {
     if v.is_finite() { format!("{:.1}", 100.0 * v) } else { "–".into() }
 }
 
+/// A small share in %, with the digits it needs (0.0004 % is not 0.0 %).
+fn pct_fine(v: f64) -> String {
+    if !v.is_finite() {
+        "–".into()
+    } else if v == 0.0 {
+        "0".into()
+    } else if v >= 0.001 {
+        format!("{:.2}", 100.0 * v)
+    } else {
+        format!("{:.1e}", 100.0 * v)
+    }
+}
+
 fn paper1(class: &str) -> Option<[f64; 8]> {
     PAPER_TABLE1.iter().find(|(c, _)| *c == class).map(|(_, v)| *v)
 }
@@ -110,6 +123,35 @@ impl ExperimentReport {
         s
     }
 
+    /// Table 2 as a renderer sees it: per reconstruction the relative error in linear RGB,
+    /// the PSNR of the reconstruction as it is and clamped to the truth's range, the share
+    /// of values outside the truth's range (below 0, above twice its maximum) and the share
+    /// of colour-model-11 values the guard clamped.
+    pub fn table2_rgb_markdown(&self) -> String {
+        let mut s = String::from(
+            "| class | model | strategy | log Y % | RGB % | PSNR dB | PSNR clamped dB | out of range % | guard clamped % |\n|---|---|---|---|---|---|---|---|---|\n",
+        );
+        for c in &self.classes {
+            for (model, list) in [("ABRDF", &c.abrdf_samplings), ("ABTF", &c.abtf_samplings)] {
+                for r in list {
+                    let _ = writeln!(
+                        s,
+                        "| {} | {model} | {} | {} | {} | {:.1} | {:.1} | {} | {} |",
+                        c.class,
+                        r.strategy,
+                        pct(r.reconstruction_error[0]),
+                        pct(r.rgb_error),
+                        r.psnr_rgb,
+                        r.psnr_rgb_clamped,
+                        pct_fine(r.out_of_range),
+                        pct_fine(r.guard_clamped),
+                    );
+                }
+            }
+        }
+        s
+    }
+
     /// A short fixed-width summary (the CLI prints it on stdout).
     pub fn summary(&self) -> String {
         let mut s = String::from(
@@ -180,6 +222,8 @@ impl ExperimentReport {
             self.classes.first().map_or(0, |c| c.table2_k[1])
         );
         s.push_str(&self.table2_markdown());
+        s.push_str("\nThe same reconstructions as a renderer sees them, in linear RGB: relative error over all values, PSNR (peak: the truth's maximum) of the reconstruction as it is and, as an extra figure, clamped to the truth's range; the share of values below 0 or above twice the truth's maximum; and the share of colour-model-11 values the guard clamped to the training range (widened: luminance ×2, chromaticity ±10 % of its span).\n\n");
+        s.push_str(&self.table2_rgb_markdown());
         if self.classes.iter().any(|c| {
             c.abrdf_samplings
                 .iter()
@@ -188,14 +232,14 @@ impl ExperimentReport {
         }) {
             s.push_str("\nA strategy marked `+ridge` in the list below had a rank-deficient `MU`, which the paper's pseudo-inverse refuses; its cell holds the cross-validated ridge reconstruction instead.\n");
         }
-        s.push_str("\nSample sets (pairs, distinct lights, distinct cameras, κ for the log Y basis):\n\n| class | model | strategy | pairs | lights | cameras | κ | PSNR dB |\n|---|---|---|---|---|---|---|---|\n");
+        s.push_str("\nSample sets (pairs, distinct lights, distinct cameras, κ for the log Y basis):\n\n| class | model | strategy | pairs | lights | cameras | κ |\n|---|---|---|---|---|---|---|\n");
         for c in &self.classes {
             for (model, list) in [("ABRDF", &c.abrdf_samplings), ("ABTF", &c.abtf_samplings)] {
                 for r in list {
                     let _ = writeln!(
                         s,
-                        "| {} | {model} | {} | {} | {} | {} | {:.3e} | {:.1} |",
-                        c.class, r.strategy, r.pairs, r.lights, r.views, r.kappa, r.psnr_rgb
+                        "| {} | {model} | {} | {} | {} | {} | {:.3e} |",
+                        c.class, r.strategy, r.pairs, r.lights, r.views, r.kappa
                     );
                 }
             }
@@ -329,7 +373,7 @@ impl ExperimentReport {
 
     fn csv_table2(&self) -> String {
         let mut s = String::from(
-            "class,model,strategy,pairs,lights,cameras,kappa,log_y,u_over_y,v_over_y,psnr_rgb\n",
+            "class,model,strategy,pairs,lights,cameras,kappa,log_y,u_over_y,v_over_y,rgb,psnr_rgb,psnr_rgb_clamped,out_of_range,guard_clamped\n",
         );
         for c in &self.classes {
             for (model, proj, list) in [
@@ -338,14 +382,14 @@ impl ExperimentReport {
             ] {
                 let _ = writeln!(
                     s,
-                    "{},{model},projection,,,,,{},{},{},",
+                    "{},{model},projection,,,,,{},{},{},,,,,",
                     c.class, proj[0], proj[1], proj[2]
                 );
                 for r in list {
                     let e = r.reconstruction_error;
                     let _ = writeln!(
                         s,
-                        "{},{model},{},{},{},{},{},{},{},{},{}",
+                        "{},{model},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                         c.class,
                         r.strategy,
                         r.pairs,
@@ -355,7 +399,11 @@ impl ExperimentReport {
                         e[0],
                         e[1],
                         e[2],
-                        r.psnr_rgb
+                        r.rgb_error,
+                        r.psnr_rgb,
+                        r.psnr_rgb_clamped,
+                        r.out_of_range,
+                        r.guard_clamped
                     );
                 }
             }

@@ -9,7 +9,8 @@ use btf_model::{
     fit_cluster,
 };
 use btf_recon::{
-    ChannelModels, CrossValidation, ReconParams, Solver, channel_errors, evaluate, project_model11,
+    ChannelModels, CrossValidation, Guard, ReconParams, Solver, channel_errors, evaluate,
+    project_model11,
 };
 use btf_sampling::{Budget, PairRows, SampleSet, StrategyParams, strategy_by_name};
 use btf_synth::{Class, ClassSource, MaterialSpec, SynthOptions};
@@ -70,8 +71,17 @@ pub struct SamplingResult {
     pub kappa: f64,
     /// Relative reconstruction error per channel (log Y, U/Y, V/Y).
     pub reconstruction_error: [f64; 3],
-    /// RGB PSNR in dB.
+    /// Relative error in linear RGB, over all values (what a renderer sees).
+    pub rgb_error: f64,
+    /// RGB PSNR in dB of the reconstruction as it is (peak: the truth's maximum).
     pub psnr_rgb: f64,
+    /// RGB PSNR in dB with the reconstruction clamped to the truth's range (a clipping
+    /// display's view; an extra figure).
+    pub psnr_rgb_clamped: f64,
+    /// Fraction of RGB values below 0 or above twice the truth's maximum.
+    pub out_of_range: f64,
+    /// Fraction of colour-model-11 values the reconstruction's guard clamped.
+    pub guard_clamped: f64,
     /// The pairs, for figure 3b.
     pub set: Option<SampleSet>,
 }
@@ -93,6 +103,10 @@ pub struct SweepPoint {
     /// Relative log Y reconstruction error; `None` if the reconstruction failed.
     pub log_y: Option<f64>,
 }
+
+/// Version of [`ClassResult`]'s fields: a stored result of another version was measured
+/// differently (other metrics, other safeguards) and is recomputed rather than reused.
+pub const CLASS_RESULT_VERSION: u32 = 2;
 
 /// Everything measured for one class.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -144,7 +158,7 @@ pub fn sweep_budgets(lo: usize, hi: usize, count: usize) -> Vec<usize> {
 /// A reconstruction for a sweep (a failed one is recorded as `None`).
 fn sweep_point(
     label: &str,
-    models: &[ChannelModel; 3],
+    models: &Truncated,
     test: &Btf,
     set: SampleSet,
     chosen_for_this_basis: bool,
@@ -194,21 +208,39 @@ fn fit(
     }
 }
 
-/// The model's three channels truncated to `k` vectors (each clamped to what it has).
-fn truncated(model: &ClusterModel, k: usize) -> [ChannelModel; 3] {
-    ModelChannel::ALL.map(|c| {
-        let mut m = model.channel(c).clone();
-        m.truncate(k);
-        m
-    })
+/// A cluster model's three channels truncated to some size, with the guard its
+/// reconstructions get: the training range the fit recorded.
+struct Truncated {
+    channels: [ChannelModel; 3],
+    guard: Guard,
 }
 
-fn refs(models: &[ChannelModel; 3]) -> ChannelModels<'_> {
-    [&models[0] as &dyn LinearModel, &models[1], &models[2]]
+impl std::ops::Index<usize> for Truncated {
+    type Output = ChannelModel;
+    fn index(&self, c: usize) -> &ChannelModel {
+        &self.channels[c]
+    }
+}
+
+/// The model's three channels truncated to `k` vectors (each clamped to what it has).
+fn truncated(model: &ClusterModel, k: usize) -> Truncated {
+    Truncated {
+        channels: ModelChannel::ALL.map(|c| {
+            let mut m = model.channel(c).clone();
+            m.truncate(k);
+            m
+        }),
+        guard: model.info().value_range.map_or(Guard::Measured, Guard::Training),
+    }
+}
+
+fn refs(models: &Truncated) -> ChannelModels<'_> {
+    let m = &models.channels;
+    [&m[0] as &dyn LinearModel, &m[1], &m[2]]
 }
 
 fn projection(
-    models: &[ChannelModel; 3],
+    models: &Truncated,
     test11: &Btf,
     progress: &dyn Progress,
 ) -> Result<[f64; 3]> {
@@ -230,20 +262,14 @@ struct Reconstructed {
 }
 
 fn reconstruct(
-    models: &[ChannelModel; 3],
+    models: &Truncated,
     test: &Btf,
     set: SampleSet,
     progress: &dyn Progress,
 ) -> Result<Reconstructed> {
     let mut strategy = set.strategy.clone();
-    let (eval, btf) = match evaluate(
-        &refs(models),
-        test,
-        &set.pairs,
-        None,
-        &ReconParams::default(),
-        progress,
-    ) {
+    let plain = ReconParams { guard: models.guard.clone(), ..ReconParams::default() };
+    let (eval, btf) = match evaluate(&refs(models), test, &set.pairs, None, &plain, progress) {
         Err(btf_recon::Error::RankDeficient { .. }) => {
             // The paper's pseudo-inverse refuses a rank-deficient MU (it happens to a
             // fixed pmap set on some seeds); the table then shows the cross-validated
@@ -257,7 +283,7 @@ fn reconstruct(
                     seed: set.seed,
                     ..CrossValidation::default()
                 }),
-                ..ReconParams::default()
+                ..plain
             };
             evaluate(&refs(models), test, &set.pairs, None, &params, progress)?
         }
@@ -272,7 +298,11 @@ fn reconstruct(
             views: cost.cameras,
             kappa: set.kappa,
             reconstruction_error: eval.reconstruction_error.to_array(),
+            rgb_error: eval.rgb_error,
             psnr_rgb: eval.psnr_rgb,
+            psnr_rgb_clamped: eval.psnr_rgb_clamped,
+            out_of_range: eval.out_of_range,
+            guard_clamped: eval.guard.clamped_fraction(),
             set: Some(set),
         },
         btf,
@@ -349,7 +379,7 @@ pub fn run_class(
     let pmap = format!("pmap{}", preset.pmap_grid);
     let params = StrategyParams { steps: Some(preset.alg1_steps), patience: None };
     let mut outputs: Vec<(String, Btf)> = Vec::new();
-    let mut run_model = |label: &str, models: &[ChannelModel; 3]| -> Result<Vec<SamplingResult>> {
+    let mut run_model = |label: &str, models: &Truncated| -> Result<Vec<SamplingResult>> {
         let log_y: &dyn LinearModel = &models[0];
         let pmap_set = clock.stage(format!("{id}/sample-{label}-{pmap}"), || {
             strategy_by_name(&pmap, &params)?.select(

@@ -142,6 +142,9 @@ pub struct MaterialFit {
     pub views: Sampling,
     /// Eigenspaces in `ModelChannel::ALL` order.
     pub channels: [EigenSpace; 3],
+    /// Per channel `[min, max]` of the material's data (colour model 11); `None` for a
+    /// channel loaded from a checkpoint that does not record it.
+    pub value_ranges: [Option<[f32; 2]>; 3],
 }
 
 /// One (material, channel) eigenspace on disk: a safetensors file with tensors `basis`
@@ -165,6 +168,8 @@ pub struct Checkpoint {
     pub params: ClusterFitParams,
     /// The eigenspace.
     pub space: EigenSpace,
+    /// `[min, max]` of the channel's data, if recorded.
+    pub value_range: Option<[f32; 2]>,
 }
 
 /// `format` value of checkpoint files.
@@ -189,7 +194,7 @@ impl Checkpoint {
         if let Some(mean) = &self.space.mean {
             tensors.push(("mean".to_string(), Tensor::Vector(mean.view())));
         }
-        let meta = std::collections::HashMap::from([
+        let mut meta = std::collections::HashMap::from([
             ("format".to_string(), CHECKPOINT_FORMAT.to_string()),
             ("format_version".to_string(), "1".to_string()),
             ("index".to_string(), self.index.to_string()),
@@ -202,6 +207,9 @@ impl Checkpoint {
             ("params".to_string(), to_json(&self.params)),
             ("tool_version".to_string(), tool_version()),
         ]);
+        if let Some(r) = self.value_range {
+            meta.insert("value_range".to_string(), to_json(&r));
+        }
         crate::tensors::write(&path, tensors, meta)?;
         Ok(path)
     }
@@ -270,6 +278,18 @@ impl Checkpoint {
             .map_err(|e| file_error(path, format!("metadata `params`: {e}")))?;
         let to_usize =
             |v: u64| usize::try_from(v).map_err(|_| file_error(path, format!("{v} out of range")));
+        let value_range = match meta.get("value_range") {
+            None => None,
+            Some(text) => match serde_json::from_str::<[f32; 2]>(text) {
+                Ok([lo, hi]) if lo.is_finite() && hi.is_finite() && lo <= hi => Some([lo, hi]),
+                _ => {
+                    return Err(file_error(
+                        path,
+                        format!("metadata `value_range` = `{text}`: not a finite [min, max]"),
+                    ));
+                }
+            },
+        };
         let head = Checkpoint {
             index: to_usize(num("index")?)?,
             total: to_usize(num("total")?)?,
@@ -284,6 +304,7 @@ impl Checkpoint {
                 samples: num("samples")?,
                 mean: None,
             },
+            value_range,
         };
         Ok((head, file))
     }
@@ -365,8 +386,10 @@ fn fit_material_inner(
     let mut samplings: Option<(Sampling, Sampling)> =
         done.iter().flatten().next().map(|c| (c.lights.clone(), c.views.clone()));
     let mut spaces: Vec<EigenSpace> = Vec::with_capacity(3);
+    let mut value_ranges = [None; 3];
     for c in ModelChannel::ALL {
         if let Some(ck) = done[c.index()].take() {
+            value_ranges[c.index()] = ck.value_range;
             spaces.push(ck.space);
             if after_channel() == Flow::Stop && c != ModelChannel::VOverY {
                 return Ok(None);
@@ -389,6 +412,14 @@ fn fit_material_inner(
         let t = Instant::now();
         let k = params.components[c.index()];
         let seed = params.seed_for(index, c);
+        let range = match data.as_ref().expect("loaded above") {
+            Loaded::Dense(b) => dense_range(b, c.index()),
+            Loaded::Factors(f) => {
+                let p = &f.planes[c.index()];
+                factor_range(p.u.view(), p.sxv.view())
+            }
+        };
+        value_ranges[c.index()] = Some(range);
         let space = match data.as_ref().expect("loaded above") {
             Loaded::Dense(b) => match params.kind {
                 ModelKind::Abrdf => {
@@ -444,6 +475,7 @@ fn fit_material_inner(
                 views,
                 params: params.clone(),
                 space,
+                value_range: Some(range),
             };
             ck.save(dir)?;
             spaces.push(ck.space);
@@ -461,7 +493,50 @@ fn fit_material_inner(
         lights,
         views,
         channels: spaces.try_into().expect("three channels"),
+        value_ranges,
     }))
+}
+
+/// `[min, max]` of one channel of a dense BTF (finite values only).
+fn dense_range(b: &Btf, channel: usize) -> [f32; 2] {
+    let plane = b.texels() * b.pairs();
+    finite_range(&b.data()[channel * plane..(channel + 1) * plane])
+}
+
+fn finite_range(values: &[f32]) -> [f32; 2] {
+    let (lo, hi) = values
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    if lo > hi { [0.0, 0.0] } else { [lo, hi] }
+}
+
+/// `[min, max]` of a stored product `U·SxVᵀ` (pairs × texels), formed a block of texels at
+/// a time (64 MiB of f32 per block), never whole.
+fn factor_range(u: ndarray::ArrayView2<'_, f32>, sxv: ndarray::ArrayView2<'_, f32>) -> [f32; 2] {
+    let block = ((16usize << 20) / u.nrows().max(1)).clamp(1, sxv.nrows().max(1));
+    let mut acc = [f32::INFINITY, f32::NEG_INFINITY];
+    for start in (0..sxv.nrows()).step_by(block) {
+        let rows = sxv.slice(ndarray::s![start..(start + block).min(sxv.nrows()), ..]);
+        let product = btf_linalg::matmul(u, rows.t());
+        let [lo, hi] = finite_range(product.as_slice_memory_order().expect("owned product"));
+        acc = [acc[0].min(lo), acc[1].max(hi)];
+    }
+    if acc[0] > acc[1] { [0.0, 0.0] } else { acc }
+}
+
+/// Adds a material's ranges to the running union; `known` turns false for good once a
+/// material's range is unknown (a checkpoint from an older version).
+fn add_ranges(acc: &mut Option<[[f32; 2]; 3]>, known: &mut bool, ranges: [Option<[f32; 2]>; 3]) {
+    let [Some(a), Some(b), Some(c)] = ranges else {
+        *known = false;
+        return;
+    };
+    let r = [a, b, c];
+    *acc = Some(match acc {
+        None => r,
+        Some(o) => std::array::from_fn(|i| [o[i][0].min(r[i][0]), o[i][1].max(r[i][1])]),
+    });
 }
 
 /// One material's data as the fit sees it: the dense model-11 BTF, or the stored factors
@@ -582,6 +657,7 @@ pub fn fit_cluster(
     let mut materials = Vec::with_capacity(total);
     let mut samples = 0u64;
     let mut samplings: Option<(Sampling, Sampling)> = None;
+    let (mut range, mut range_known) = (None, true);
     for index in 0..total {
         let mut stop = false;
         let fit = fit_material_inner(source, index, params, &mut || {
@@ -609,6 +685,7 @@ pub fn fit_cluster(
             }
         }
         samples += fit.channels[0].samples;
+        add_ranges(&mut range, &mut range_known, fit.value_ranges);
         materials.push(fit.name);
         for (tree, space) in trees.iter_mut().zip(fit.channels) {
             tree.push(space)?;
@@ -620,7 +697,8 @@ pub fn fit_cluster(
     }
     progress.finish();
     let (lights, views) = samplings.expect("at least one material");
-    let model = assemble(trees, params, &lights, &views, materials, samples)?;
+    let model = assemble(trees, params, &lights, &views, materials, samples)?
+        .with_value_range(range.filter(|_| range_known));
     Ok(FitOutcome::Done(model))
 }
 
@@ -738,14 +816,19 @@ pub fn merge_checkpoints(dir: &Path, keep: Option<usize>) -> Result<ClusterModel
     params.check()?;
     let mut trees: [TreeMerge; 3] = std::array::from_fn(|_| TreeMerge::new(params.keep));
     let mut samples = 0u64;
+    let (mut range, mut range_known) = (None, true);
     for slot in &slots {
+        let mut ranges = [None; 3];
         for (c, path) in ModelChannel::ALL.iter().zip(slot) {
             let ck = Checkpoint::load(path.as_ref().expect("checked"))?;
             if *c == ModelChannel::LogY {
                 samples += ck.space.samples;
             }
+            ranges[c.index()] = ck.value_range;
             trees[c.index()].push(ck.space)?;
         }
+        add_ranges(&mut range, &mut range_known, ranges);
     }
-    assemble(trees, &params, &first.lights, &first.views, names, samples)
+    Ok(assemble(trees, &params, &first.lights, &first.views, names, samples)?
+        .with_value_range(range.filter(|_| range_known)))
 }

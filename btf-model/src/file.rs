@@ -60,6 +60,10 @@ pub mod keys {
     pub const FIT: &str = "fit";
     /// A human-readable description of the tensor layout.
     pub const LAYOUT: &str = "layout";
+    /// JSON `{"log_y": [min, max], "u_over_y": […], "v_over_y": […]}`: the range of the
+    /// training data per channel (colour model 11), which bounds reconstructions. Optional:
+    /// absent when some training material's range is unknown.
+    pub const VALUE_RANGE: &str = "value_range";
 }
 
 const LAYOUT_TEXT: &str = "<channel>.basis: F32 [rows, k] row-major; row = t*n + r, t = dy*patch + dx, r = v*n_lights + l; columns orthonormal, ordered by descending <channel>.singular_values";
@@ -88,6 +92,9 @@ pub struct ModelInfo {
     pub tool_version: String,
     /// The fit parameters, as JSON (`null` if unknown).
     pub fit: serde_json::Value,
+    /// Per channel `[min, max]` of the training data (colour model 11), if known.
+    #[serde(default)]
+    pub value_range: Option<[[f32; 2]; 3]>,
 }
 
 impl ModelInfo {
@@ -200,6 +207,10 @@ impl ModelInfo {
         }
         let materials = serde_json::from_value(json(keys::MATERIALS)?)
             .map_err(|e| file_error(path, format!("metadata `materials`: {e}")))?;
+        let value_range = match meta.get(keys::VALUE_RANGE) {
+            None => None,
+            Some(_) => Some(parse_value_range(path, &json(keys::VALUE_RANGE)?)?),
+        };
         Ok(ModelInfo {
             kind,
             components,
@@ -211,6 +222,7 @@ impl ModelInfo {
             mean: parse(path, keys::MEAN, get(keys::MEAN)?)?,
             tool_version: get(keys::TOOL_VERSION)?.to_string(),
             fit: json(keys::FIT)?,
+            value_range,
         })
     }
 
@@ -220,7 +232,7 @@ impl ModelInfo {
             .zip(&self.components)
             .map(|(c, &k)| (c.name().to_string(), k.into()))
             .collect();
-        HashMap::from([
+        let mut meta = HashMap::from([
             (keys::FORMAT.into(), MODEL_FORMAT.into()),
             (keys::FORMAT_VERSION.into(), FORMAT_VERSION.to_string()),
             (
@@ -243,8 +255,55 @@ impl ModelInfo {
             (keys::TOOL_VERSION.into(), self.tool_version.clone()),
             (keys::FIT.into(), self.fit.to_string()),
             (keys::LAYOUT.into(), LAYOUT_TEXT.into()),
-        ])
+        ]);
+        if let Some(ranges) = &self.value_range {
+            let map: serde_json::Map<String, serde_json::Value> = ModelChannel::ALL
+                .iter()
+                .zip(ranges)
+                .map(|(c, r)| (c.name().to_string(), serde_json::json!(r)))
+                .collect();
+            meta.insert(keys::VALUE_RANGE.into(), serde_json::Value::Object(map).to_string());
+        }
+        meta
     }
+}
+
+/// Reads `{"log_y": [min, max], …}`: finite values with `min <= max` for every channel.
+fn parse_value_range(path: &Path, value: &serde_json::Value) -> Result<[[f32; 2]; 3]> {
+    let mut out = [[0.0f32; 2]; 3];
+    for (c, slot) in ModelChannel::ALL.iter().zip(&mut out) {
+        let r: Option<[f32; 2]> =
+            value.get(c.name()).and_then(|v| serde_json::from_value(v.clone()).ok());
+        match r {
+            Some([lo, hi]) if lo.is_finite() && hi.is_finite() && lo <= hi => *slot = [lo, hi],
+            _ => {
+                return Err(file_error(
+                    path,
+                    format!(
+                        "metadata `{}` needs finite [min, max] with min <= max for `{}`: {value}",
+                        keys::VALUE_RANGE,
+                        c.name()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The union of per-channel ranges; `None` if any is unknown.
+pub(crate) fn union_ranges<'a>(
+    ranges: impl IntoIterator<Item = Option<&'a [[f32; 2]; 3]>>,
+) -> Option<[[f32; 2]; 3]> {
+    let mut out: Option<[[f32; 2]; 3]> = None;
+    for r in ranges {
+        let r = r?;
+        out = Some(match out {
+            None => *r,
+            Some(o) => std::array::from_fn(|c| [o[c][0].min(r[c][0]), o[c][1].max(r[c][1])]),
+        });
+    }
+    out
 }
 
 /// A JSON string of plain data (cannot fail for the types used here).
@@ -310,8 +369,18 @@ impl ClusterModel {
             mean: first.mean().is_some(),
             tool_version: tool_version(),
             fit,
+            value_range: None,
         };
         Ok(ClusterModel { channels, info })
+    }
+
+    /// The model with the training data's range per channel (`[min, max]`, colour model
+    /// 11) recorded, or forgotten with `None`. Fits record it; reconstruction bounds its
+    /// result by it.
+    #[must_use]
+    pub fn with_value_range(mut self, range: Option<[[f32; 2]; 3]>) -> Self {
+        self.info.value_range = range;
+        self
     }
 
     /// The model's metadata.
@@ -427,7 +496,9 @@ impl ClusterModel {
         let materials = models.iter().flat_map(|m| m.info.materials.iter().cloned()).collect();
         let samples = models.iter().map(|m| m.info.samples).sum();
         let fit = serde_json::json!({ "merged": models.iter().map(|m| m.info.fit.clone()).collect::<Vec<_>>(), "keep": keep });
-        ClusterModel::new(channels.try_into().expect("three channels"), materials, samples, fit)
+        let range = union_ranges(models.iter().map(|m| m.info.value_range.as_ref()));
+        Ok(ClusterModel::new(channels.try_into().expect("three channels"), materials, samples, fit)?
+            .with_value_range(range))
     }
 }
 

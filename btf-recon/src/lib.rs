@@ -36,6 +36,7 @@
 
 mod cv;
 mod error;
+mod guard;
 mod material;
 mod measurement;
 mod metrics;
@@ -44,13 +45,15 @@ mod reconstructor;
 
 pub use cv::{CrossValidation, CvReport, ModelChoice, choose_model, cross_validate};
 pub use error::{Error, Result};
+pub use guard::{ChannelRanges, Guard, GuardReport, value_range, widen};
 pub use material::{
-    ChannelModels, ChannelReport, Evaluation, ReconParams, evaluate, project_model11,
-    reconstruct_material, reconstruct_model11, sample_pairs,
+    ChannelModels, ChannelReport, Evaluation, ReconParams, ReconReport, evaluate,
+    project_model11, reconstruct_material, reconstruct_model11, sample_pairs,
 };
 pub use measurement::{DEFAULT_DIRECTION_TOLERANCE_DEG, Measurement, Noise, match_directions};
 pub use metrics::{
-    ChannelErrors, channel_errors, difference_image, error_map, psnr, relative_error, write_png,
+    ChannelErrors, btf_relative_error, channel_errors, difference_image, error_map,
+    out_of_range_fraction, psnr, psnr_clamped, relative_error, write_png,
 };
 pub use patches::{DEFAULT_BATCH_BYTES, PatchGrid};
 pub use reconstructor::{Reconstructor, SolveInfo, Solver, default_rcond, project_into};

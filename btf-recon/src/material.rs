@@ -8,6 +8,7 @@ use btf_model::LinearModel;
 use serde::Serialize;
 
 use crate::cv::CvReport;
+use crate::guard::{Guard, GuardReport, clamp_values, zero_negative_rgb};
 use crate::measurement::{Measurement, Noise};
 use crate::metrics::{self, ChannelErrors};
 use crate::patches::{DEFAULT_BATCH_BYTES, PatchGrid};
@@ -25,12 +26,28 @@ pub struct ReconParams {
     pub solver: Solver,
     /// Memory of one batch of patch buffers. Default [`DEFAULT_BATCH_BYTES`] (64 MiB).
     pub batch_bytes: usize,
+    /// Bounds on the result. Default [`Guard::Measured`]; a model file's training range
+    /// ([`Guard::Training`]) where the caller has one, [`Guard::Off`] for the raw solution.
+    pub guard: Guard,
 }
 
 impl Default for ReconParams {
     fn default() -> Self {
-        ReconParams { solver: Solver::default(), batch_bytes: DEFAULT_BATCH_BYTES }
+        ReconParams {
+            solver: Solver::default(),
+            batch_bytes: DEFAULT_BATCH_BYTES,
+            guard: Guard::default(),
+        }
     }
+}
+
+/// What a reconstruction did: per channel the factorisation, and what the guard changed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReconReport {
+    /// Per colour-model-11 channel: rank, condition, λ.
+    pub channels: Vec<ChannelReport>,
+    /// The bounds applied and how many values they changed.
+    pub guard: GuardReport,
 }
 
 /// What was done for one channel.
@@ -86,7 +103,8 @@ fn model11_names() -> Vec<String> {
 /// Reconstructs a material in colour model 11 from a sparse measurement (linear RGB, or
 /// already colour model 11): per channel its model's [`Reconstructor`] (built with
 /// `params.solver`) and the blended patch reconstruction. The result's channels are
-/// `log_y`, `u_over_y`, `v_over_y`.
+/// `log_y`, `u_over_y`, `v_over_y`. Each channel is then bounded by `params.guard`
+/// (counted in the report; negative RGB is left to [`reconstruct_material`]).
 ///
 /// # Errors
 /// [`Error::Mismatch`] if models and measurement disagree (channels, samplings); the
@@ -96,7 +114,7 @@ pub fn reconstruct_model11(
     measurement: &Measurement,
     params: &ReconParams,
     progress: &dyn Progress,
-) -> Result<(Btf, Vec<ChannelReport>)> {
+) -> Result<(Btf, ReconReport)> {
     check_models(models, measurement.lights(), measurement.views())?;
     let encoded;
     let meas = if measurement.is_model11() {
@@ -121,6 +139,8 @@ pub fn reconstruct_model11(
         models.iter().map(|m| PatchGrid::new(w, h, m.kind().patch())).collect::<Result<_>>()?;
     progress.begin("reconstruct", grids.iter().map(|g| g.positions() as u64).sum());
     let mut reports = Vec::with_capacity(3);
+    let bounds = params.guard.bounds([0, 1, 2].map(|c| meas.channel_slice(c)));
+    let mut clamped = [0u64; 3];
     for (c, model) in models.iter().enumerate() {
         let (rec, cv) = Reconstructor::with_solver(
             *model,
@@ -130,6 +150,9 @@ pub fn reconstruct_model11(
         )?;
         let slot = &mut out.data_mut()[c * plane..(c + 1) * plane];
         rec.reconstruct_into(meas.channel_slice(c), grids[c], slot, params.batch_bytes, progress)?;
+        if let Some(b) = &bounds {
+            clamped[c] = clamp_values(slot, b[c]);
+        }
         reports.push(ChannelReport {
             channel: ModelChannel::ALL[c].name(),
             solve: rec.info().clone(),
@@ -137,11 +160,28 @@ pub fn reconstruct_model11(
         });
     }
     progress.finish();
-    Ok((out, reports))
+    let guard = GuardReport {
+        mode: params.guard.mode().to_string(),
+        bounds,
+        clamped,
+        negative_rgb: 0,
+        values_per_channel: plane as u64,
+    };
+    if guard.clamped.iter().any(|&n| n > 0) {
+        log::info!(
+            "guard ({}): clamped {:?} values of {} per channel",
+            guard.mode,
+            guard.clamped,
+            plane
+        );
+    }
+    Ok((out, ReconReport { channels: reports, guard }))
 }
 
 /// [`reconstruct_model11`] followed by the exact colour-model-11 inverse: the
-/// reconstructed material in linear RGB.
+/// reconstructed material in linear RGB. Unless the guard is off, negative RGB values
+/// (chromaticities inside the bounds of each channel but outside the colour gamut) are
+/// set to 0 and counted.
 ///
 /// # Errors
 /// As [`reconstruct_model11`].
@@ -150,10 +190,13 @@ pub fn reconstruct_material(
     measurement: &Measurement,
     params: &ReconParams,
     progress: &dyn Progress,
-) -> Result<(Btf, Vec<ChannelReport>)> {
-    let (mut btf, reports) = reconstruct_model11(models, measurement, params, progress)?;
+) -> Result<(Btf, ReconReport)> {
+    let (mut btf, mut report) = reconstruct_model11(models, measurement, params, progress)?;
     btf.decode_model11()?;
-    Ok((btf, reports))
+    if params.guard != Guard::Off {
+        report.guard.negative_rgb = zero_negative_rgb(&mut btf);
+    }
+    Ok((btf, report))
 }
 
 /// The projection `U(UᵀB)` of a fully measured material (colour model 11) onto the
@@ -199,8 +242,19 @@ pub struct Evaluation {
     pub projection_error: ChannelErrors,
     /// Relative Frobenius error of the reconstruction from the sparse measurement.
     pub reconstruction_error: ChannelErrors,
-    /// PSNR (dB) of the reconstruction in linear RGB, peak = the reference's maximum.
+    /// Relative Frobenius error of the reconstruction in linear RGB, over all values: the
+    /// error a renderer sees.
+    pub rgb_error: f64,
+    /// PSNR (dB) of the reconstruction in linear RGB, peak = the reference's maximum, the
+    /// estimate as it is ([`metrics::psnr`]).
     pub psnr_rgb: f64,
+    /// The same PSNR with the estimate clamped to the reference's range
+    /// ([`metrics::psnr_clamped`]): what a clipping display shows.
+    pub psnr_rgb_clamped: f64,
+    /// Fraction of RGB values below 0, above twice the reference's maximum, or not finite.
+    pub out_of_range: f64,
+    /// What the guard did.
+    pub guard: GuardReport,
     /// Wall time of the reconstruction (colour transform, factorisations, patch
     /// products, inverse colour transform), without simulation, projection and errors.
     pub seconds: f64,
@@ -210,8 +264,9 @@ pub struct Evaluation {
 
 /// Simulates a sparse measurement of a fully measured material at `pairs` (optionally
 /// noisy), reconstructs it, and compares against the full data: projection and
-/// reconstruction errors per channel (colour model 11), RGB PSNR. Returns the
-/// reconstruction (linear RGB) too. `full` may be linear RGB or colour model 11.
+/// reconstruction errors per channel (colour model 11), and in linear RGB the relative
+/// error, PSNR (plain and clamped) and the out-of-range fraction. Returns the
+/// reconstruction (linear RGB, guarded as [`reconstruct_material`] guards it) too. `full` may be linear RGB or colour model 11.
 ///
 /// # Errors
 /// As [`reconstruct_model11`], [`project_model11`], [`Measurement::simulate`].
@@ -234,13 +289,20 @@ pub fn evaluate(
     };
     let measurement = Measurement::simulate(&rgb, pairs, noise)?;
     let start = Instant::now();
-    let (mut rec, channels) = reconstruct_model11(models, &measurement, params, progress)?;
+    let (mut rec, report) = reconstruct_model11(models, &measurement, params, progress)?;
     let mut seconds = start.elapsed().as_secs_f64();
     let rec_error = metrics::channel_errors(&model11, &rec)?;
     let start = Instant::now();
     rec.decode_model11()?;
+    let mut guard = report.guard;
+    if params.guard != Guard::Off {
+        guard.negative_rgb = zero_negative_rgb(&mut rec);
+    }
     seconds += start.elapsed().as_secs_f64();
+    let rgb_error = metrics::btf_relative_error(&rgb, &rec)?;
     let psnr_rgb = metrics::psnr(&rgb, &rec)?;
+    let psnr_rgb_clamped = metrics::psnr_clamped(&rgb, &rec)?;
+    let out_of_range = metrics::out_of_range_fraction(&rgb, &rec)?;
     drop(rgb);
     // The projection one channel at a time, so only one extra plane is held.
     let plane = model11.texels() * model11.pairs();
@@ -257,9 +319,13 @@ pub fn evaluate(
         Evaluation {
             projection_error,
             reconstruction_error: rec_error,
+            rgb_error,
             psnr_rgb,
+            psnr_rgb_clamped,
+            out_of_range,
+            guard,
             seconds,
-            channels,
+            channels: report.channels,
         },
         rec,
     ))

@@ -103,33 +103,79 @@ pub fn channel_errors(reference: &Btf, estimate: &Btf) -> Result<ChannelErrors> 
     Ok(ChannelErrors::from_array([e(0), e(1), e(2)]))
 }
 
-/// PSNR in dB over all values of all channels: `10 log10(peak² / MSE)` with `peak` the
-/// reference's largest absolute value (HDR data have no fixed white); ∞ for identical
-/// data. The estimate is first clamped to the reference's range `[min, max]`, as a display
-/// would: a reconstruction in log Y that overshoots at a few values turns into enormous
-/// RGB (`exp(20) ≈ 5·10⁸`), and without the clamp those few values alone decide the number
-/// (the quick demo saw −150 dB for reconstructions whose log-Y error is 15 %).
-///
-/// # Errors
-/// [`Error::Mismatch`] for BTFs of different shapes.
-pub fn psnr(reference: &Btf, estimate: &Btf) -> Result<f64> {
+/// The reference's range `[min, max]` over all values.
+fn range(values: &[f32]) -> (f32, f32) {
+    values
+        .par_iter()
+        .map(|&v| (v, v))
+        .reduce(|| (f32::INFINITY, f32::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)))
+}
+
+fn psnr_with(reference: &Btf, estimate: &Btf, clamp: bool) -> Result<f64> {
     check_same(reference, estimate)?;
     let (r, e) = (reference.data(), estimate.data());
     if r.is_empty() {
         return Ok(f64::INFINITY);
     }
-    let (lo, hi) = r
-        .par_iter()
-        .map(|&v| (v, v))
-        .reduce(|| (f32::INFINITY, f32::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)));
+    let (lo, hi) = range(r);
     let peak = f64::from(lo.abs().max(hi.abs()));
     let se: f64 = r
         .par_iter()
         .zip(e.par_iter())
-        .map(|(&a, &b)| (f64::from(a) - f64::from(b.clamp(lo, hi))).powi(2))
+        .map(|(&a, &b)| {
+            let b = if clamp { b.clamp(lo, hi) } else { b };
+            (f64::from(a) - f64::from(b)).powi(2)
+        })
         .sum();
     let mse = se / r.len() as f64;
     Ok(if mse == 0.0 { f64::INFINITY } else { 10.0 * (peak * peak / mse).log10() })
+}
+
+/// PSNR in dB over all values of all channels: `10 log10(peak² / MSE)` with `peak` the
+/// reference's largest absolute value (HDR data have no fixed white); ∞ for identical
+/// data. The estimate is taken as it is, so a few values far outside the material's range
+/// dominate it, as they would dominate a rendering.
+///
+/// # Errors
+/// [`Error::Mismatch`] for BTFs of different shapes.
+pub fn psnr(reference: &Btf, estimate: &Btf) -> Result<f64> {
+    psnr_with(reference, estimate, false)
+}
+
+/// [`psnr`] of the estimate clamped to the reference's range `[min, max]`, as a display
+/// that clips would show it: overshoots count only up to the range's end. An extra figure
+/// beside [`psnr`], never instead of it.
+///
+/// # Errors
+/// [`Error::Mismatch`] for BTFs of different shapes.
+pub fn psnr_clamped(reference: &Btf, estimate: &Btf) -> Result<f64> {
+    psnr_with(reference, estimate, true)
+}
+
+/// `‖estimate − reference‖_F / ‖reference‖_F` over every value of every channel (for
+/// linear-RGB BTFs: the error a renderer sees), accumulated in f64.
+///
+/// # Errors
+/// [`Error::Mismatch`] for BTFs of different shapes.
+pub fn btf_relative_error(reference: &Btf, estimate: &Btf) -> Result<f64> {
+    check_same(reference, estimate)?;
+    Ok(relative_error(reference.data(), estimate.data()))
+}
+
+/// The fraction of the estimate's values outside the range a renderer can trust for this
+/// material: below 0, above twice the reference's maximum, or not finite.
+///
+/// # Errors
+/// [`Error::Mismatch`] for BTFs of different shapes.
+pub fn out_of_range_fraction(reference: &Btf, estimate: &Btf) -> Result<f64> {
+    check_same(reference, estimate)?;
+    let e = estimate.data();
+    if e.is_empty() {
+        return Ok(0.0);
+    }
+    let hi = 2.0 * range(reference.data()).1;
+    let outside = e.par_iter().filter(|&&v| !(v >= 0.0 && v <= hi)).count();
+    Ok(outside as f64 / e.len() as f64)
 }
 
 /// Per texel, the RMS difference over all pairs and channels: an `H×W` map.
@@ -229,11 +275,25 @@ mod tests {
         let len = r.data().len() as f64;
         let want = 10.0 * (1.0 / (0.25 / len)).log10();
         assert!((psnr(&r, &e).unwrap() - want).abs() < 1e-9);
+        assert!((psnr_clamped(&r, &e).unwrap() - want).abs() < 1e-9);
         assert_eq!(psnr(&r, &r).unwrap(), f64::INFINITY);
-        // An overshoot far beyond the reference's range counts as the range's end (1.0,
-        // again 0.5 off), not as 10⁹.
+        // Index 7 holds 0.5 (7 % 5 = 2); an overshoot to 1e9 there: the plain PSNR sees
+        // the whole error ((1e9)² / len), the clamped one only up to the range's end (1.0,
+        // again 0.5 off).
         let wild = btf(|i| (i % 5) as f32 * 0.25 + if i == 7 { 1e9 } else { 0.0 });
-        assert!((psnr(&r, &wild).unwrap() - want).abs() < 1e-9);
+        assert!((psnr_clamped(&r, &wild).unwrap() - want).abs() < 1e-9);
+        let big = f64::from(0.5f32 + 1e9f32) - 0.5;
+        let want_wild = 10.0 * (1.0 / (big * big / len)).log10();
+        assert!((psnr(&r, &wild).unwrap() - want_wild).abs() < 1e-9);
+        // One value of len above 2·max = 2: the out-of-range fraction is 1/len; a negative
+        // one counts too, a value at exactly 2·max does not.
+        assert!((out_of_range_fraction(&r, &wild).unwrap() - 1.0 / len).abs() < 1e-15);
+        let edge = btf(|i| if i == 3 { 2.0 } else if i == 4 { -1e-6 } else { 0.0 });
+        assert!((out_of_range_fraction(&r, &edge).unwrap() - 1.0 / len).abs() < 1e-15);
+        assert_eq!(out_of_range_fraction(&r, &r).unwrap(), 0.0);
+        // ‖e − r‖ / ‖r‖ over all values: one value off by 0.5.
+        let norm = r.data().iter().map(|&v| f64::from(v).powi(2)).sum::<f64>().sqrt();
+        assert!((btf_relative_error(&r, &e).unwrap() - 0.5 / norm).abs() < 1e-12);
         assert_eq!(relative_error(&[3.0, 4.0], &[3.0, 4.0]), 0.0);
         assert!((relative_error(&[3.0, 4.0], &[0.0, 4.0]) - 0.6).abs() < 1e-15);
         // Flat index 7 is channel 0, texel 0, pair 7 = (light 3, view 1) of 4×4 directions.

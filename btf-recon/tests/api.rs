@@ -6,7 +6,8 @@ use btf_color::ModelChannel;
 use btf_io::{Btf, Limits, NoProgress, Sampling};
 use btf_model::{ChannelModel, LinearModel, ModelKind};
 use btf_recon::{
-    ChannelModels, CrossValidation, Error, Noise, PatchGrid, ReconParams, Reconstructor, Solver,
+    ChannelModels, CrossValidation, Error, Guard, Noise, PatchGrid, ReconParams, Reconstructor,
+    Solver,
     choose_model, cross_validate, evaluate, project_into, reconstruct_material, relative_error,
 };
 use ndarray::{Array1, Array2, ShapeBuilder};
@@ -228,6 +229,11 @@ proptest! {
     }
 }
 
+/// The paper's plain method, unguarded: these tests check its numerics.
+fn raw() -> ReconParams {
+    ReconParams { guard: Guard::Off, ..ReconParams::default() }
+}
+
 fn p2(p: usize) -> usize {
     p * p
 }
@@ -259,9 +265,10 @@ fn blending_a_constant_btf_returns_the_constant() {
     let full = constant_btf(5, 4, rgb);
     let pairs = random_pairs(6, 3); // 54 rows for 20 vectors
     let meas = btf_recon::Measurement::simulate(&full, &pairs, None).unwrap();
-    let (out, reports) =
-        reconstruct_material(&refs, &meas, &ReconParams::default(), &NoProgress).unwrap();
-    let kappa = reports.iter().map(|r| r.solve.condition).fold(0.0, f64::max);
+    // Unguarded: the measured range of a constant is the constant itself, so a guard would
+    // clamp the very blending this test is about.
+    let (out, report) = reconstruct_material(&refs, &meas, &raw(), &NoProgress).unwrap();
+    let kappa = report.channels.iter().map(|r| r.solve.condition).fold(0.0, f64::max);
     // Model-11 values are O(1) (ln 0.43 ≈ −0.85), so an absolute bound of the relative
     // reconstruction bound, then the colour inverse (exp, 3×3 matrix): factor ≤ 4.
     let tol = 4.0 * bound(kappa, 54, 20, models[0].basis().nrows()) as f32;
@@ -304,8 +311,7 @@ fn complete_basis_round_trips_rgb_and_evaluates_to_zero() {
         *v = 0.05 + ((i * 37) % 19) as f32 * 0.05;
     }
     let pairs: Vec<(usize, usize)> = (0..n).map(|r| (r % 4, r / 4)).collect();
-    let (eval, rec) =
-        evaluate(&refs, &full, &pairs, None, &ReconParams::default(), &NoProgress).unwrap();
+    let (eval, rec) = evaluate(&refs, &full, &pairs, None, &raw(), &NoProgress).unwrap();
     // Identity basis: every product is exact, only the colour transform rounds (values ≤ 1).
     for (a, b) in rec.data().iter().zip(full.data()) {
         assert!((a - b).abs() < 4e-6, "{a} vs {b}");
@@ -315,7 +321,8 @@ fn complete_basis_round_trips_rgb_and_evaluates_to_zero() {
     {
         assert!(e < 1e-6, "{eval:?}");
     }
-    assert!(eval.psnr_rgb > 100.0, "{eval:?}");
+    assert!(eval.psnr_rgb > 100.0 && eval.psnr_rgb_clamped >= eval.psnr_rgb, "{eval:?}");
+    assert!(eval.rgb_error < 1e-5 && eval.out_of_range == 0.0, "{eval:?}");
     let json = serde_json::to_value(&eval).unwrap();
     for key in ["projection_error", "reconstruction_error"] {
         for ch in ["log_y", "u_over_y", "v_over_y"] {
@@ -557,7 +564,7 @@ fn noise_and_solver_plumbing() {
     let noise = Noise { shot: 0.0, read: 1e-3, seed: 1 };
     let params = ReconParams {
         solver: Solver::RidgeCv(CrossValidation::default()),
-        ..ReconParams::default()
+        ..raw()
     };
     let (eval, _) = evaluate(&refs, &full, &pairs, Some(&noise), &params, &NoProgress).unwrap();
     assert!(eval.channels.iter().all(|c| c.cross_validation.is_some() && c.solve.lambda.is_some()));

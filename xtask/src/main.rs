@@ -16,8 +16,8 @@ const TASKS: &[(&str, &str)] = &[
     ),
     ("ci", "run exactly what .ci/run runs (tests, fmt, clippy)"),
     (
-        "paper [--preset quick|medium|paper] [--classes a,b] [--seed S] [--no-sweeps]",
-        "the paper's experiment as a reproducible run under target/experiments/paper/<preset>/ (resumable)",
+        "paper [--preset quick|medium|paper] [--classes a,b] [--seed S] [--no-sweeps] [--out DIR]",
+        "the paper's experiment as a reproducible run into docs/results/<preset>/ (resumes from the classes there)",
     ),
     (
         "strategies [--class gravel] [--budgets 342,685,1369,2738] [--strategies random,product,greedy,alg1] [--steps N]",
@@ -79,10 +79,12 @@ fn bench(root: &Path, args: &[String]) -> Result<()> {
 }
 
 /// Builds the release `btf`, records the run's spec (preset, git revision, machine, command)
-/// and runs `btf demo` into `target/experiments/paper/<preset>/`. Finished classes are kept
-/// by `btf demo`, so an interrupted run resumes where it stopped.
+/// and runs `btf demo` into `docs/results/<preset>/` (or `--out`). Finished classes are kept
+/// there by `btf demo` (`classes/<class>.json`, committed with the results), so an
+/// interrupted run, or a rerun in a fresh clone, resumes from the finished classes.
 fn paper(root: &Path, args: &[String]) -> Result<()> {
     let mut preset = "quick".to_string();
+    let mut out: Option<PathBuf> = None;
     let mut demo_args: Vec<String> = Vec::new();
     let mut sweeps = true;
     let mut it = args.iter();
@@ -90,6 +92,7 @@ fn paper(root: &Path, args: &[String]) -> Result<()> {
         match a.as_str() {
             "--preset" => preset = it.next().context("--preset needs a name")?.clone(),
             "--no-sweeps" => sweeps = false,
+            "--out" => out = Some(PathBuf::from(it.next().context("--out needs a folder")?)),
             "--classes" | "--seed" => {
                 demo_args.push(a.clone());
                 demo_args.push(it.next().with_context(|| format!("{a} needs a value"))?.clone());
@@ -101,7 +104,7 @@ fn paper(root: &Path, args: &[String]) -> Result<()> {
         demo_args.push("--sweeps".into());
     }
     cargo(root, &["build", "--release", "--quiet", "-p", "btf-cli"])?;
-    let out = root.join("target/experiments/paper").join(&preset);
+    let out = out.unwrap_or_else(|| root.join("docs/results").join(&preset));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let revision =
         command_output(root, "git", &["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
@@ -116,7 +119,9 @@ fn paper(root: &Path, args: &[String]) -> Result<()> {
         "preset": preset,
         "git_revision": format!("{}{}", revision.trim(), if dirty { "-dirty" } else { "" }),
         "machine": machine,
-        "command": format!("btf demo --preset {preset} {}", demo_args.join(" ")),
+        "command": format!("cargo xtask paper {}", args.join(" ")).trim_end().to_string(),
+        "runs": format!("btf demo --preset {preset} {}", demo_args.join(" ")).trim_end().to_string(),
+        "classes": "each class's own revision, machine, wall time and peak memory per stage: classes/<class>.json",
     });
     let spec = serde_json::to_string_pretty(&spec)? + "\n";
     // Temp file + rename, as every output of the project: never a half-written spec.

@@ -4,7 +4,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use btf_experiment::{ClassResult, ExperimentReport, Preset, run_class, write_report};
+use btf_experiment::{
+    CLASS_RESULT_VERSION, ClassResult, ExperimentReport, Preset, run_class, write_report,
+};
 use btf_synth::Class;
 
 use crate::commands::emit;
@@ -75,7 +77,15 @@ pub fn run(args: Args) -> Result<()> {
         eprintln!("{}: fitting, sampling and reconstructing …", class.id());
         let result = run_class(class, &preset, Some(&figures), &bars)
             .with_context(|| format!("class {}", class.id()))?;
-        let record = serde_json::json!({ "preset": &preset, "result": &result });
+        // Each class keeps where it was measured: a run resumed in another session, on
+        // another machine or revision, reports each class's own.
+        let record = serde_json::json!({
+            "version": CLASS_RESULT_VERSION,
+            "preset": &preset,
+            "git_revision": git_revision(),
+            "machine": machine(),
+            "result": &result,
+        });
         btf_io::write_atomic(&done, serde_json::to_string_pretty(&record)?.as_bytes())?;
         results.push(result);
     }
@@ -92,18 +102,30 @@ pub fn run(args: Args) -> Result<()> {
     emit(&format!("report: {}\n", args.out.join("report.md").display()))
 }
 
-/// A finished class from an earlier run with the same preset, if there is one.
+/// A finished class from an earlier run with the same preset and result version, if there
+/// is one. Anything else in its place (other settings, an older version, a damaged file) is
+/// recomputed and replaced, with a warning: the folder holds only this command's results.
 fn load_done(path: &Path, preset: &Preset) -> Result<Option<ClassResult>> {
     let Ok(text) = std::fs::read_to_string(path) else { return Ok(None) };
-    let value: serde_json::Value = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a class result", path.display()))?;
+    let Ok(value) = serde_json::from_str::<serde_json::Value>(&text) else {
+        log::warn!("{}: not a class result, recomputing", path.display());
+        return Ok(None);
+    };
+    if value["version"] != serde_json::json!(CLASS_RESULT_VERSION) {
+        log::warn!("{}: an older result version, recomputing", path.display());
+        return Ok(None);
+    }
     if value["preset"] != serde_json::to_value(preset)? {
         log::warn!("{}: made with other settings, recomputing", path.display());
         return Ok(None);
     }
-    let result = serde_json::from_value(value["result"].clone())
-        .with_context(|| format!("{}: not a class result", path.display()))?;
-    Ok(Some(result))
+    match serde_json::from_value(value["result"].clone()) {
+        Ok(result) => Ok(Some(result)),
+        Err(e) => {
+            log::warn!("{}: not a class result ({e}), recomputing", path.display());
+            Ok(None)
+        }
+    }
 }
 
 fn git_revision() -> Option<String> {

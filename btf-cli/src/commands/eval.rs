@@ -6,12 +6,25 @@ use std::path::PathBuf;
 
 use anyhow::bail;
 use btf_recon::{DEFAULT_BATCH_BYTES, Noise, ReconParams, difference_image, evaluate, write_png};
+
+use super::guard_for;
 use btf_sampling::SampleSetFile;
 
 use super::measure::parse_noise;
 use super::reconstruct::{Ridge, channel_refs, parse_ridge, solver};
 use super::{emit, emit_json, load_model, read_full};
 use crate::progress::Bars;
+
+/// A share as a percentage with the digits it needs.
+fn share(v: f64) -> String {
+    if v == 0.0 {
+        "0 %".into()
+    } else if v >= 1e-5 {
+        format!("{:.3} %", 100.0 * v)
+    } else {
+        format!("{:.1e} %", 100.0 * v)
+    }
+}
 
 /// Parses `L,V` (light and view indices).
 fn parse_pair(s: &str) -> Result<(usize, usize), String> {
@@ -33,9 +46,12 @@ fn parse_pair(s: &str) -> Result<(usize, usize), String> {
     btf eval --model wood.safetensors --samples alg1.json wood02.btf --error-image 0,0 -o err.png\n\n\
     Errors are relative Frobenius norms per colour-model-11 channel (log_y, u_over_y,\n\
     v_over_y); the projection U(UᵀB) on the same patch layout is the lower bound.\n\
-    psnr_rgb is over linear RGB with the reference's maximum as peak, the estimate\n\
-    clamped to the reference's range first; seconds is the reconstruction's wall time.\n\
-    The error image is |rec − full|·20 at pair L,V.")]
+    In linear RGB, as a renderer sees the result: rgb_error (relative Frobenius norm over\n\
+    all values), psnr_rgb (peak: the reference's maximum), psnr_rgb_clamped (the estimate\n\
+    clamped to the reference's range first, an extra figure) and out_of_range (the share of\n\
+    values below 0 or above twice the reference's maximum). The reconstruction is bounded\n\
+    by the model's training range (guard; --raw for the unbounded solution); seconds is\n\
+    the reconstruction's wall time. The error image is |rec − full|·20 at pair L,V.")]
 pub struct Args {
     /// The fully measured material.
     pub full: PathBuf,
@@ -63,7 +79,12 @@ pub struct Args {
     /// Scale of the difference image.
     #[arg(long, default_value_t = 20.0)]
     pub scale: f32,
-    /// Print JSON (stable keys: projection_error, reconstruction_error, psnr_rgb, seconds).
+    /// The raw solution U(MU)⁺B̃, without the guard that bounds each channel by the
+    /// model's training range.
+    #[arg(long)]
+    pub raw: bool,
+    /// Print JSON (stable keys: projection_error, reconstruction_error, rgb_error,
+    /// psnr_rgb, psnr_rgb_clamped, out_of_range, guard, seconds, channels).
     #[arg(long)]
     pub json: bool,
 }
@@ -79,8 +100,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let set = SampleSetFile::read(&args.samples)?.sample_set()?;
     let pairs = btf_recon::sample_pairs(&set, model.channel(btf_color::ModelChannel::LogY))?;
     let noise = args.noise.map(|(shot, read)| Noise { shot, read, seed: args.seed });
-    let params =
-        ReconParams { solver: solver(args.ridge, args.seed), batch_bytes: DEFAULT_BATCH_BYTES };
+    let params = ReconParams {
+        solver: solver(args.ridge, args.seed),
+        batch_bytes: DEFAULT_BATCH_BYTES,
+        guard: guard_for(&model, &args.model, args.raw),
+    };
     let (eval, rec) =
         evaluate(&channel_refs(&model), &full, pairs, noise.as_ref(), &params, &bars)?;
     if let (Some((l, v)), Some(path)) = (args.error_image, &args.output) {
@@ -122,6 +146,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     text.push_str(&row("projection", eval.projection_error));
     text.push_str(&row("reconstruction", eval.reconstruction_error));
-    text.push_str(&format!("psnr_rgb {:.2} dB, {:.2} s\n", eval.psnr_rgb, eval.seconds));
+    text.push_str(&format!(
+        "linear RGB: error {:.3} %, psnr {:.2} dB (clamped to the reference's range: {:.2} dB), {} of values out of range\n",
+        100.0 * eval.rgb_error,
+        eval.psnr_rgb,
+        eval.psnr_rgb_clamped,
+        share(eval.out_of_range)
+    ));
+    let g = &eval.guard;
+    text.push_str(&match g.mode.as_str() {
+        "off" => "guard off (raw solution)\n".to_string(),
+        mode => format!(
+            "guard ({mode} range): clamped {} of log_y, {} of u_over_y, {} of v_over_y values, {} negative RGB values\n",
+            g.clamped[0], g.clamped[1], g.clamped[2], g.negative_rgb
+        ),
+    });
+    text.push_str(&format!("{:.2} s\n", eval.seconds));
     emit(&text)
 }

@@ -37,6 +37,28 @@ pub fn load_model(path: &std::path::Path) -> anyhow::Result<btf_model::ClusterMo
     btf_model::ClusterModel::load(path).with_context(|| format!("loading {}", path.display()))
 }
 
+/// The guard of reconstructions with `model`: its training range if the file records one,
+/// else the measured range (with a warning), or none with `--raw`.
+pub fn guard_for(
+    model: &btf_model::ClusterModel,
+    path: &std::path::Path,
+    raw: bool,
+) -> btf_recon::Guard {
+    if raw {
+        return btf_recon::Guard::Off;
+    }
+    match model.info().value_range {
+        Some(range) => btf_recon::Guard::Training(range),
+        None => {
+            log::warn!(
+                "{} records no training range (an older fit); the reconstruction is bounded by the measured range instead",
+                path.display()
+            );
+            btf_recon::Guard::Measured
+        }
+    }
+}
+
 /// Reads a whole BTF file with progress, the error naming the file.
 pub fn read_full(
     path: &std::path::Path,

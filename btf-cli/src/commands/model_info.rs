@@ -17,7 +17,8 @@ use super::{directions_json, emit, emit_json};
     JSON fields: file, kind (abrdf|abtf), patch, rows, pairs, components\n\
     ({log_y, u_over_y, v_over_y}), lights, views, light_sampling, view_sampling,\n\
     light_directions and view_directions ([θ, φ] in degrees), materials, samples,\n\
-    color_model, mean, tool_version, fit, file_bytes.")]
+    color_model, mean, tool_version, fit, value_range ({log_y: [min, max], …} or null),\n\
+    file_bytes.")]
 pub struct Args {
     /// The model file (safetensors, written by `btf fit`).
     pub model: PathBuf,
@@ -62,6 +63,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "mean": info.mean,
             "tool_version": info.tool_version,
             "fit": info.fit,
+            "value_range": info.value_range.map(|r| {
+                ModelChannel::ALL
+                    .iter()
+                    .zip(r)
+                    .map(|(c, v)| (c.name().to_string(), json!(v)))
+                    .collect::<serde_json::Map<_, _>>()
+            }),
             "file_bytes": file_bytes,
         }));
     }
@@ -106,6 +114,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     if let Some(fitter) = info.fit.get("fitter").and_then(|f| f.get("method")) {
         let _ = writeln!(s, "fitter      {}", fitter.as_str().unwrap_or_default());
+    }
+    match info.value_range {
+        Some(r) => {
+            let _ = writeln!(
+                s,
+                "range       log_y [{:.3}, {:.3}], u_over_y [{:.3}, {:.3}], v_over_y [{:.3}, {:.3}] (training data; bounds reconstructions)",
+                r[0][0], r[0][1], r[1][0], r[1][1], r[2][0], r[2][1]
+            );
+        }
+        None => {
+            let _ = writeln!(s, "range       not recorded (reconstructions use the measured range)");
+        }
     }
     let _ = writeln!(s, "written by  {}", info.tool_version);
     if let Some(b) = file_bytes {

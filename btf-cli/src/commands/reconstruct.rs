@@ -63,8 +63,11 @@ pub fn channel_refs(model: &ClusterModel) -> ChannelModels<'_> {
     Each image is matched to the model's sampling by its directions (nearest within\n\
     --tolerance degrees); the sample set's pairs must all be present. --ridge auto picks\n\
     λ by 5-fold cross-validation on held-out measured pairs; with --models the cluster\n\
-    whose cross-validated log-Y residual is smallest is used. The output format follows\n\
-    OUT's extension (.bdi → BDI, .btf → DFMF) unless --format is given."
+    whose cross-validated log-Y residual is smallest is used. Each colour-model-11 channel\n\
+    is bounded by the range of the model's training materials (luminance up to ×2,\n\
+    chromaticity ±10 % of its span) and negative RGB is set to 0; the bounds and counts\n\
+    go into the output's metadata, --raw keeps the unbounded solution. The output format\n\
+    follows OUT's extension (.bdi → BDI, .btf → DFMF) unless --format is given."
 )]
 pub struct Args {
     /// The cluster model file.
@@ -94,6 +97,10 @@ pub struct Args {
     /// DFMF output: components per channel (default all).
     #[arg(long, value_name = "K")]
     pub components: Option<usize>,
+    /// The raw solution U(MU)⁺B̃, without the guard that bounds each channel by the
+    /// model's training range (and sets negative RGB to 0).
+    #[arg(long)]
+    pub raw: bool,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -117,6 +124,42 @@ pub fn output_format(format: Option<&str>, path: &Path) -> anyhow::Result<Format
             ),
         },
     }
+}
+
+/// Records how the BTF was made in its metadata (the file's XML block): the model, the
+/// pair count and the guard with its bounds and counts.
+fn record_reconstruction(
+    btf: &mut btf_io::Btf,
+    model: &Path,
+    pairs: usize,
+    guard: &btf_recon::GuardReport,
+) {
+    let name = model.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let bounds = guard.bounds.map_or_else(String::new, |b| {
+        format!(
+            " log_y=\"{} {}\" u_over_y=\"{} {}\" v_over_y=\"{} {}\"",
+            b[0][0], b[0][1], b[1][0], b[1][1], b[2][0], b[2][1]
+        )
+    });
+    let escaped: String = name
+        .chars()
+        .map(|c| match c {
+            '"' => "&quot;".to_string(),
+            '<' => "&lt;".to_string(),
+            '&' => "&amp;".to_string(),
+            c => c.to_string(),
+        })
+        .collect();
+    btf.metadata.measurement_setup = format!("btf reconstruct {} pairs", pairs);
+    btf.metadata.xml = format!(
+        "<reconstruction tool=\"btf {}\" model=\"{escaped}\" pairs=\"{pairs}\"><guard mode=\"{}\"{bounds} clamped=\"{} {} {}\" negative_rgb=\"{}\"/></reconstruction>",
+        env!("CARGO_PKG_VERSION"),
+        guard.mode,
+        guard.clamped[0],
+        guard.clamped[1],
+        guard.clamped[2],
+        guard.negative_rgb
+    );
 }
 
 /// Model files of a folder, sorted: every `*.safetensors` whose metadata is a cluster model.
@@ -205,11 +248,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         (0, None)
     };
-    let params = ReconParams { solver, batch_bytes: DEFAULT_BATCH_BYTES };
+    let params = ReconParams {
+        solver,
+        batch_bytes: DEFAULT_BATCH_BYTES,
+        guard: super::guard_for(&models[chosen], &files[chosen], args.raw),
+    };
     let bars = Bars::new();
-    let (btf, reports) =
+    let (mut btf, report) =
         reconstruct_material(&channel_refs(&models[chosen]), &measured, &params, &bars)?;
     let seconds = start.elapsed().as_secs_f64();
+    record_reconstruction(&mut btf, &files[chosen], pairs.len(), &report.guard);
     btf_io::write_with(
         &args.output,
         &btf,
@@ -226,7 +274,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "width": btf.width(),
             "height": btf.height(),
             "seconds": seconds,
-            "channels": reports,
+            "channels": report.channels,
+            "guard": report.guard,
         });
         if let Some(scores) = scores {
             value["model_scores"] = files
@@ -251,7 +300,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             text.push_str(&format!("  cv log_y error {s:.4}  {}\n", f.display()));
         }
     }
-    for r in &reports {
+    let g = &report.guard;
+    if g.mode != "off" {
+        text.push_str(&format!(
+            "  guard ({} range): clamped {} of {} values per channel (log_y, u_over_y, v_over_y: {:?}), {} negative RGB values\n",
+            g.mode,
+            g.clamped.iter().sum::<u64>(),
+            g.values_per_channel,
+            g.clamped,
+            g.negative_rgb
+        ));
+    }
+    for r in &report.channels {
         text.push_str(&format!(
             "  {:<9} rank {}/{} κ {:.3e}{}\n",
             r.channel,

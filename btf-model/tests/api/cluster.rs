@@ -253,3 +253,48 @@ fn model_file_round_trips_and_reports_its_metadata() {
     assert_eq!(merged.info().materials.len(), 4);
     assert_eq!(merged.info().components, [6, 6, 6]);
 }
+
+/// The fit records each channel's training range (colour model 11), computed here from the
+/// materials directly; the sharded merge, a saved file and a merge of models carry the same
+/// range (a merge: the union).
+#[test]
+fn fits_record_the_training_range() {
+    let source = Toy::new(3, 6);
+    let mut want = [[f32::INFINITY, f32::NEG_INFINITY]; 3];
+    for i in 0..source.len() {
+        let mut b = source.load(i).unwrap();
+        b.encode_model11().unwrap();
+        let plane = b.texels() * b.pairs();
+        for (c, w) in want.iter_mut().enumerate() {
+            for &v in &b.data()[c * plane..(c + 1) * plane] {
+                *w = [w[0].min(v), w[1].max(v)];
+            }
+        }
+    }
+    let params = small_params(ModelKind::Abrdf);
+    let single = done(fit_cluster(&source, &params, &NoProgress).unwrap());
+    assert_eq!(single.info().value_range, Some(want));
+
+    let dir = tempfile::tempdir().unwrap();
+    let sharded_params =
+        ClusterFitParams { checkpoint_dir: Some(dir.path().to_path_buf()), ..params.clone() };
+    for index in 0..source.len() {
+        fit_material(&source, index, &sharded_params).unwrap();
+    }
+    assert_eq!(merge_checkpoints(dir.path(), None).unwrap().info().value_range, Some(want));
+
+    let path = dir.path().join("model.safetensors");
+    single.save(&path).unwrap();
+    assert_eq!(ClusterModel::load(&path).unwrap().info().value_range, Some(want));
+    assert_eq!(ModelInfo::read(&path).unwrap().value_range, Some(want));
+
+    // Merging with a model of a wider range takes the union; with one of unknown range,
+    // the union is unknown.
+    let wider = single.clone().with_value_range(Some([[-20.0, 0.5], [0.0, 0.0], [0.0, 0.0]]));
+    let merged = ClusterModel::merge(&[single.clone(), wider], 8).unwrap();
+    let r = merged.info().value_range.unwrap();
+    assert_eq!(r[0], [-20.0, want[0][1].max(0.5)]);
+    assert_eq!(r[1], [want[1][0].min(0.0), want[1][1].max(0.0)]);
+    let unknown = single.clone().with_value_range(None);
+    assert_eq!(ClusterModel::merge(&[single, unknown], 8).unwrap().info().value_range, None);
+}

@@ -1,0 +1,159 @@
+//! The reconstruction guard on an ill-conditioned ABRDF case built by hand: two measured
+//! pairs, two basis vectors that nearly coincide on them, so `(MU)⁻¹` amplifies the
+//! measurement by about 2/δ. The raw solution is checked against `U (MU)⁻¹ b̃` computed here
+//! in f64 by the 2×2 closed form; the guarded one must stay within its bounds and agree
+//! with the raw one wherever the raw one is inside them.
+
+use btf_color::ModelChannel;
+use btf_io::{NoProgress, Sampling};
+use btf_model::{ChannelModel, ModelKind};
+use btf_recon::{ChannelModels, Guard, Measurement, ReconParams, reconstruct_model11};
+use ndarray::{Array1, Array2, ShapeBuilder};
+
+/// Rows 0 and 1 of the two basis vectors, before orthonormalisation, are (1, 1) and
+/// (1, 1 + δ): measured there, the vectors are almost the same.
+const DELTA: f64 = 1e-3;
+
+fn sampling() -> Sampling {
+    Sampling::regular_hemisphere(1, 3) // 4 directions, n = 16 pairs
+}
+
+/// A 16×2 orthonormal basis (Gram–Schmidt in f64 of fixed columns, stored f32).
+fn basis() -> Array2<f32> {
+    let n = 16;
+    let a: Vec<f64> = (0..n).map(|r| if r < 2 { 1.0 } else { 0.3 + 0.05 * r as f64 }).collect();
+    let b: Vec<f64> = (0..n)
+        .map(|r| match r {
+            0 => 1.0,
+            1 => 1.0 + DELTA,
+            _ => 0.9 - 0.04 * r as f64,
+        })
+        .collect();
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let q1: Vec<f64> = a.iter().map(|x| x / norm(&a)).collect();
+    let dot: f64 = q1.iter().zip(&b).map(|(x, y)| x * y).sum();
+    let r: Vec<f64> = b.iter().zip(&q1).map(|(y, x)| y - dot * x).collect();
+    let q2: Vec<f64> = r.iter().map(|x| x / norm(&r)).collect();
+    Array2::from_shape_fn((n, 2).f(), |(i, j)| if j == 0 { q1[i] as f32 } else { q2[i] as f32 })
+}
+
+fn models() -> Vec<ChannelModel> {
+    let s = sampling();
+    ModelChannel::ALL
+        .iter()
+        .map(|&c| {
+            ChannelModel::new(
+                ModelKind::Abrdf,
+                c,
+                s.clone(),
+                s.clone(),
+                basis(),
+                Array1::from(vec![10.0, 1.0]),
+            )
+            .unwrap()
+        })
+        .collect()
+}
+
+/// `U (MU)⁻¹ b` for the measured rows 0 and 1, in f64 (Cramer's rule on the 2×2 `MU`).
+fn exact(u: &Array2<f32>, b: [f64; 2]) -> Vec<f64> {
+    let m = |i: usize, j: usize| f64::from(u[[i, j]]);
+    let det = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
+    let c0 = (b[0] * m(1, 1) - m(0, 1) * b[1]) / det;
+    let c1 = (m(0, 0) * b[1] - m(1, 0) * b[0]) / det;
+    (0..u.nrows()).map(|r| m(r, 0) * c0 + m(r, 1) * c1).collect()
+}
+
+/// One texel measured at pairs (light 0, view 0) and (light 1, view 0), rows 0 and 1, with
+/// colour-model-11 values that no combination of the two vectors fits closely.
+fn measurement() -> (Measurement, [[f64; 2]; 3]) {
+    let s = sampling();
+    let values = [[-1.0, -2.0], [0.30, 0.20], [-0.10, 0.05]];
+    let data: Vec<f32> = values.iter().flat_map(|v| v.map(|x| x as f32)).collect();
+    let names = ModelChannel::ALL.iter().map(|c| c.name().to_string()).collect();
+    let m = Measurement::from_data(1, 1, s.clone(), s, vec![(0, 0), (1, 0)], names, data).unwrap();
+    (m, values)
+}
+
+#[test]
+fn raw_mode_reproduces_the_unguarded_solution() {
+    let models = models();
+    let refs: ChannelModels<'_> = [&models[0], &models[1], &models[2]];
+    let (meas, values) = measurement();
+    let params = ReconParams { guard: Guard::Off, ..ReconParams::default() };
+    let (rec, report) = reconstruct_model11(&refs, &meas, &params, &NoProgress).unwrap();
+    assert_eq!(report.guard.mode, "off");
+    assert_eq!(report.guard.clamped, [0, 0, 0]);
+    let u = basis();
+    let kappa = report.channels[0].solve.condition;
+    assert!(kappa > 100.0, "the case must be ill-conditioned, κ = {kappa}");
+    for (c, b) in values.iter().enumerate() {
+        let want = exact(&u, *b);
+        let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        // The operator is formed in f64 from the same f32 basis and applied in f32: its
+        // relative error is κ·ε_f32 at most, times a small factor for the 2-term sums.
+        let tol = 4.0 * kappa * f64::from(f32::EPSILON) * scale;
+        for (r, &w) in want.iter().enumerate() {
+            let got = f64::from(rec.abrdf(c, 0, 0)[r]);
+            assert!((got - w).abs() <= tol, "channel {c} row {r}: {got} vs {w} (tol {tol})");
+        }
+    }
+    // The case does what it is for: unguarded, the amplified solution leaves any range a
+    // material of log Y in [-3, 0] would have.
+    let log_y = rec.abrdf(0, 0, 0);
+    assert!(log_y.iter().any(|&v| v > 3.0 || v < -6.0), "{log_y:?}");
+}
+
+#[test]
+fn the_guard_keeps_the_ill_conditioned_solution_in_range() {
+    let models = models();
+    let refs: ChannelModels<'_> = [&models[0], &models[1], &models[2]];
+    let (meas, _) = measurement();
+    let raw = reconstruct_model11(
+        &refs,
+        &meas,
+        &ReconParams { guard: Guard::Off, ..ReconParams::default() },
+        &NoProgress,
+    )
+    .unwrap()
+    .0;
+    let training = [[-3.0, 0.0], [0.1, 0.4], [-0.2, 0.1]];
+    let guard = Guard::Training(training);
+    let bounds = guard.bounds([&[], &[], &[]]).unwrap();
+    // Training bounds widened: log Y by ln 2 (×2 and ½), chroma by a tenth of the span.
+    assert!((bounds[0][1] - 2f32.ln()).abs() < 1e-6 && (bounds[0][0] + 3.0 + 2f32.ln()).abs() < 1e-6);
+    let params = ReconParams { guard, ..ReconParams::default() };
+    let (rec, report) = reconstruct_model11(&refs, &meas, &params, &NoProgress).unwrap();
+    assert_eq!(report.guard.mode, "training");
+    assert_eq!(report.guard.bounds, Some(bounds));
+    for c in 0..3 {
+        let [lo, hi] = bounds[c];
+        let mut changed = 0;
+        for (r, (&g, &w)) in rec.abrdf(c, 0, 0).iter().zip(raw.abrdf(c, 0, 0)).enumerate() {
+            assert!(g >= lo && g <= hi, "channel {c} row {r}: {g} outside [{lo}, {hi}]");
+            if w >= lo && w <= hi {
+                assert_eq!(g, w, "channel {c} row {r}: a value inside the bounds was changed");
+            } else {
+                assert_eq!(g, if w > hi { hi } else { lo });
+                changed += 1;
+            }
+        }
+        assert_eq!(report.guard.clamped[c], changed, "channel {c}");
+    }
+    assert!(report.guard.clamped[0] > 0, "log Y had values to clamp");
+}
+
+#[test]
+fn the_measured_guard_bounds_by_the_measurement() {
+    let models = models();
+    let refs: ChannelModels<'_> = [&models[0], &models[1], &models[2]];
+    let (meas, values) = measurement();
+    let (rec, report) =
+        reconstruct_model11(&refs, &meas, &ReconParams::default(), &NoProgress).unwrap();
+    assert_eq!(report.guard.mode, "measured");
+    // Measured log Y spans [-2, -1]: bounds [-2 − ln 4, -1 + ln 4].
+    let want = [values[0][1] as f32 - 4f32.ln(), values[0][0] as f32 + 4f32.ln()];
+    let b = report.guard.bounds.unwrap()[0];
+    assert!((b[0] - want[0]).abs() < 1e-6 && (b[1] - want[1]).abs() < 1e-6, "{b:?}");
+    assert!(rec.abrdf(0, 0, 0).iter().all(|&v| v >= b[0] && v <= b[1]));
+}
