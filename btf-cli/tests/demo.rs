@@ -57,15 +57,28 @@ fn tiny_demo_writes_a_complete_report() {
             for s in samplings {
                 let rec = s["reconstruction_error"][0].as_f64().unwrap();
                 assert!(rec.is_finite(), "{name} {list_key} {}: {rec}", s["strategy"]);
+                for key in ["rgb_error", "psnr_rgb", "psnr_rgb_clamped"] {
+                    assert!(s[key].as_f64().unwrap().is_finite(), "{name} {key}: {s}");
+                }
+                // Clamping to the reference's range only brings values closer to it.
+                assert!(s["psnr_rgb_clamped"].as_f64() >= s["psnr_rgb"].as_f64(), "{s}");
+                for key in ["out_of_range", "guard_clamped"] {
+                    let v = s[key].as_f64().unwrap();
+                    assert!((0.0..=1.0).contains(&v), "{name} {key} = {v}");
+                }
                 // U(Uᵀb) is the best approximation of b in span(U), so no coefficients
                 // computed from a subset of b's rows can do better (ABRDF: a theorem per
                 // texel; ABTF: per patch, and the blend of the patches keeps the order in
-                // practice). The slack covers f32 rounding of two errors near 0.1.
-                assert!(
-                    rec >= proj - 1e-6,
-                    "{name} {list_key} {}: reconstruction {rec} below projection {proj}",
-                    s["strategy"]
-                );
+                // practice). The slack covers f32 rounding of two errors near 0.1. The
+                // guard's clamping leaves span(U), so this holds where it changed nothing
+                // (the raw case is checked in `tiny_demo_sweeps`).
+                if s["guard_clamped"].as_f64() == Some(0.0) {
+                    assert!(
+                        rec >= proj - 1e-6,
+                        "{name} {list_key} {}: reconstruction {rec} below projection {proj}",
+                        s["strategy"]
+                    );
+                }
             }
         }
         assert!(!class["stages"].as_array().unwrap().is_empty());
@@ -87,14 +100,24 @@ fn tiny_demo_writes_a_complete_report() {
     assert_eq!(tables(&report), tables(&report_again));
 }
 
-/// `--sweeps`: the sample and basis sweeps are in the report, the CSV and the plots, every
-/// point is bounded below by its projection error, and more samples help.
+/// `--sweeps --raw`: the sample and basis sweeps are in the report, the CSV and the plots,
+/// every point of the paper's unguarded method is bounded below by its projection error,
+/// and more samples help.
 #[test]
 fn tiny_demo_sweeps() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
     let result = Command::new(env!("CARGO_BIN_EXE_btf"))
-        .args(["demo", "--preset", "tiny", "--classes", "gravel", "--no-renderings", "--sweeps"])
+        .args([
+            "demo",
+            "--preset",
+            "tiny",
+            "--classes",
+            "gravel",
+            "--no-renderings",
+            "--sweeps",
+            "--raw",
+        ])
         .arg("--out")
         .arg(&out)
         .output()
@@ -129,4 +152,44 @@ fn tiny_demo_sweeps() {
     assert!(
         basis.iter().any(|p| p["model"] == "abtf") && basis.iter().any(|p| p["model"] == "abrdf")
     );
+}
+
+/// A fresh clone holds only the committed class results (`classes/<class>.json`, no
+/// figures, no report): a run into that folder reuses them instead of recomputing, and
+/// recomputes one whose result version is not the current one.
+#[test]
+fn a_run_resumes_from_committed_class_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let first = dir.path().join("first");
+    let args = ["demo", "--preset", "tiny", "--no-renderings"];
+    let run = |out: &std::path::Path| {
+        Command::new(env!("CARGO_BIN_EXE_btf")).args(args).arg("--out").arg(out).output().unwrap()
+    };
+    assert!(run(&first).status.success());
+    let clone = dir.path().join("clone");
+    std::fs::create_dir_all(clone.join("classes")).unwrap();
+    for class in ["gravel", "cloth"] {
+        let name = format!("classes/{class}.json");
+        std::fs::copy(first.join(&name), clone.join(&name)).unwrap();
+    }
+    let gravel = std::fs::read(clone.join("classes/gravel.json")).unwrap();
+    // Cloth's record claims another result version: it must be measured again.
+    let cloth_path = clone.join("classes/cloth.json");
+    let mut cloth: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&cloth_path).unwrap()).unwrap();
+    cloth["version"] = serde_json::json!(0);
+    std::fs::write(&cloth_path, serde_json::to_vec(&cloth).unwrap()).unwrap();
+
+    let again = run(&clone);
+    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    let stderr = String::from_utf8_lossy(&again.stderr);
+    assert!(stderr.contains("gravel: reusing the finished result"), "{stderr}");
+    assert!(stderr.contains("an older result version, recomputing"), "{stderr}");
+    assert!(stderr.contains("cloth: fitting"), "{stderr}");
+    assert!(!stderr.contains("gravel: fitting"), "{stderr}");
+    assert_eq!(std::fs::read(clone.join("classes/gravel.json")).unwrap(), gravel);
+    let recomputed: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&cloth_path).unwrap()).unwrap();
+    assert_eq!(recomputed["version"], serde_json::json!(btf_experiment::CLASS_RESULT_VERSION));
+    assert!(clone.join("report.md").is_file());
 }

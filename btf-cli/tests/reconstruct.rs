@@ -128,11 +128,33 @@ fn measure_reconstruct_eval() {
             assert!(e.is_finite() && e >= 0.0, "{key}.{ch} in {v}");
         }
     }
-    assert!(v["psnr_rgb"].is_number() && v["seconds"].is_number(), "{v}");
-    assert!(v["reconstruction_error"]["log_y"].as_f64() >= v["projection_error"]["log_y"].as_f64());
+    for key in ["rgb_error", "psnr_rgb", "psnr_rgb_clamped", "out_of_range", "seconds"] {
+        assert!(v[key].is_number(), "{key} in {v}");
+    }
+    assert_eq!(v["guard"]["mode"], "training", "{v}");
+    assert!(v["guard"]["bounds"][0][1].is_number() && v["guard"]["clamped"][0].is_number());
     assert!(image::open(&err_png).unwrap().width() == 9);
+    // The raw solution is unguarded, and as the best approximation in span(U), the
+    // projection bounds it from below.
+    let raw: serde_json::Value = serde_json::from_str(&ok(&[
+        "eval",
+        "--model",
+        &leather,
+        "--samples",
+        &samples,
+        &test,
+        "--raw",
+        "--json",
+    ]))
+    .unwrap();
+    assert_eq!(raw["guard"]["mode"], "off");
+    assert_eq!(raw["guard"]["clamped"], serde_json::json!([0, 0, 0]));
+    assert!(
+        raw["reconstruction_error"]["log_y"].as_f64() >= raw["projection_error"]["log_y"].as_f64()
+    );
     let table = ok(&["eval", "--model", &leather, "--samples", &samples, &test]);
-    assert!(table.contains("projection") && table.contains("psnr_rgb"), "{table}");
+    assert!(table.contains("projection") && table.contains("linear RGB"), "{table}");
+    assert!(table.contains("guard (training range)"), "{table}");
 
     // A lab image 5° off every sampled light: the error names the file.
     let manifest_path = Path::new(&meas).join("manifest.json");

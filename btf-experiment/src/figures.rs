@@ -81,100 +81,156 @@ pub fn plot_samples(
     save_png(path, &img)
 }
 
-/// Figure 4 for one class: the held-out material and each reconstruction rendered on a
-/// draped cloth under the same light (`<class>-<label>.png`), the paper's 20× absolute
-/// difference of one texture (θ_l ≈ 45°, θ_v = 0) per reconstruction
-/// (`<class>-<label>-diff20.png`), and a labelled composite (`<class>-figure4.png`): the
+/// Figure 4 for one class, built one picture at a time so that no reconstruction has to
+/// be kept for it: the held-out material and each reconstruction rendered on a draped
+/// cloth under the same light (`<class>-<label>.png`), the paper's 20× absolute difference
+/// of one texture (θ_l ≈ 45°, θ_v = 0) per reconstruction (`<class>-<label>-diff20.png`),
+/// and, from [`Figure4::finish`], a labelled composite (`<class>-figure4.png`): the
 /// renderings in the paper's order (truth, ABRDF pmap, ABRDF optimised, ABTF optimised,
 /// ABTF pmap) with one exposure for all, and below them the texture and the difference
 /// images, enlarged.
-pub fn render_comparison(
-    dir: &Path,
-    class: &str,
-    truth: &Btf,
-    reconstructions: &[(String, Btf)],
-    size: usize,
-    progress: &dyn Progress,
-) -> Result<()> {
-    let scene = Scene {
-        // The draped cloth shows the material at many (light, view) pairs at once and,
-        // unlike a sphere, does not pinch the texture at poles.
-        shape: Shape::Cloth,
-        camera: Camera { theta_deg: 40.0, ..Camera::default() },
-        light: Light::Directional { theta_deg: 50.0, phi_deg: -30.0, irradiance: 1.0 },
-        size: [size, size],
-        tiling: 3.0,
-        exposure: 1.0,
-    };
-    // The paper's column order; labels as `abrdf-pmap5`, `abtf-alg1`, …
-    let rank = |label: &str| match (label.starts_with("abrdf"), label.contains("pmap")) {
-        (true, true) => 0,
-        (true, false) => 1,
-        (false, false) => 2,
-        (false, true) => 3,
-    };
-    let mut order: Vec<&(String, Btf)> = reconstructions.iter().collect();
-    order.sort_by_key(|(label, _)| rank(label));
+pub struct Figure4 {
+    dir: std::path::PathBuf,
+    class: String,
+    scene: Scene,
+    light: usize,
+    view: usize,
+    /// The truth's texture at (light, view), per channel, for the difference images.
+    truth_texture: [ndarray::Array2<f32>; 3],
+    truth: (btf_render::Image, RgbImage),
+    /// `(rank, label, rendering, difference image)` per reconstruction.
+    panels: Vec<(usize, String, btf_render::Image, RgbImage)>,
+}
 
-    let truth_img = btf_render::render(truth, &scene, progress)?;
-    truth_img.write_png(&dir.join(format!("{class}-truth.png")))?;
-    let light = nearest_index(truth.lights(), 45.0);
-    let view = nearest_index(truth.views(), 0.0);
-    let mut renders = vec![("TRUTH".to_string(), truth_img)];
-    let mut diffs = vec![texture_image(truth, light, view)];
-    for (label, rec) in order {
-        let img = btf_render::render(rec, &scene, progress)?;
-        img.write_png(&dir.join(format!("{class}-{label}.png")))?;
-        renders
-            .push((label.replace('-', " ").replace("alg1", "optimised").to_ascii_uppercase(), img));
-        let diff = btf_recon::difference_image(truth, rec, light, view, 20.0)?;
-        save_png(&dir.join(format!("{class}-{label}-diff20.png")), &diff)?;
-        diffs.push(diff);
-    }
-
-    // One exposure for the whole row, from the truth: its 99th-percentile luminance → 0.85.
-    let mut lum: Vec<f32> = (0..size * size)
-        .map(|i| {
-            let [r, g, b] = renders[0].1.pixel(i % size, i / size);
-            0.2126 * r + 0.7152 * g + 0.0722 * b
+impl Figure4 {
+    /// Renders the truth (linear RGB) and keeps what the difference images need.
+    ///
+    /// # Errors
+    /// Rendering and writing errors.
+    pub fn new(
+        dir: &Path,
+        class: &str,
+        truth: &Btf,
+        size: usize,
+        progress: &dyn Progress,
+    ) -> Result<Self> {
+        let scene = Scene {
+            // The draped cloth shows the material at many (light, view) pairs at once and,
+            // unlike a sphere, does not pinch the texture at poles.
+            shape: Shape::Cloth,
+            camera: Camera { theta_deg: 40.0, ..Camera::default() },
+            light: Light::Directional { theta_deg: 50.0, phi_deg: -30.0, irradiance: 1.0 },
+            size: [size, size],
+            tiling: 3.0,
+            exposure: 1.0,
+        };
+        let truth_img = btf_render::render(truth, &scene, progress)?;
+        truth_img.write_png(&dir.join(format!("{class}-truth.png")))?;
+        let light = nearest_index(truth.lights(), 45.0);
+        let view = nearest_index(truth.views(), 0.0);
+        Ok(Figure4 {
+            dir: dir.to_path_buf(),
+            class: class.to_string(),
+            scene,
+            light,
+            view,
+            truth_texture: [0, 1, 2].map(|c| truth.texture(c, light, view)),
+            truth: (truth_img, texture_image(truth, light, view)),
+            panels: Vec::new(),
         })
-        .filter(|v| *v > 0.0)
-        .collect();
-    lum.sort_by(f32::total_cmp);
-    let p99 = lum.get(lum.len() * 99 / 100).copied().unwrap_or(1.0).max(1e-6);
-    let gain = 0.85 / p99;
-
-    let (label_h, gap) = (14usize, 4usize);
-    let width = renders.len() * (size + gap) + gap;
-    let height = 2 * (label_h + size) + 3 * gap + label_h;
-    let mut img = RgbImage::from_pixel(width as u32, height as u32, Rgb([24, 24, 24]));
-    let white = [230, 230, 230];
-    // The 5×7 font advances 6 pixels a character: cut labels to the image width.
-    let fit = |text: &str| text.chars().take(size / 6).collect::<String>();
-    for (i, (label, render)) in renders.iter().enumerate() {
-        let x0 = gap + i * (size + gap);
-        btf_synth::sheet::draw_text(&mut img, x0, gap, 1, &fit(label), white);
-        for y in 0..size {
-            for x in 0..size {
-                let px = render.pixel(x, y).map(|v| {
-                    (btf_render::srgb_encode((v * gain).clamp(0.0, 1.0)) * 255.0).round() as u8
-                });
-                img.put_pixel((x0 + x) as u32, (gap + label_h + y) as u32, Rgb(px));
-            }
-        }
-        let caption = if i == 0 { "TEXTURE" } else { "DIFF X20" };
-        let y1 = 2 * gap + label_h + size;
-        btf_synth::sheet::draw_text(&mut img, x0, y1, 1, &fit(caption), white);
-        let small = &diffs[i];
-        let (sw, sh) = (small.width() as usize, small.height() as usize);
-        for y in 0..size {
-            for x in 0..size {
-                let p = small.get_pixel((x * sw / size) as u32, (y * sh / size) as u32);
-                img.put_pixel((x0 + x) as u32, (y1 + label_h + y) as u32, *p);
-            }
-        }
     }
-    save_png(&dir.join(format!("{class}-figure4.png")), &img)
+
+    /// Renders one reconstruction (linear RGB, labelled `abrdf-pmap5`, `abtf-alg1`, …) and
+    /// writes its rendering and difference image.
+    ///
+    /// # Errors
+    /// Rendering and writing errors.
+    pub fn add(&mut self, label: &str, rec: &Btf, progress: &dyn Progress) -> Result<()> {
+        let (dir, class) = (&self.dir, &self.class);
+        let img = btf_render::render(rec, &self.scene, progress)?;
+        img.write_png(&dir.join(format!("{class}-{label}.png")))?;
+        let (w, h) = (rec.width(), rec.height());
+        let diff = RgbImage::from_fn(w as u32, h as u32, |x, y| {
+            Rgb(std::array::from_fn(|c| {
+                let (x, y) = (x as usize, y as usize);
+                let d = (rec.value(c, x, y, self.light, self.view) - self.truth_texture[c][[y, x]])
+                    .abs()
+                    * 20.0;
+                (d.clamp(0.0, 1.0) * 255.0).round() as u8
+            }))
+        });
+        save_png(&dir.join(format!("{class}-{label}-diff20.png")), &diff)?;
+        // The paper's column order.
+        let rank = match (label.starts_with("abrdf"), label.contains("pmap")) {
+            (true, true) => 0,
+            (true, false) => 1,
+            (false, false) => 2,
+            (false, true) => 3,
+        };
+        let caption = label.replace('-', " ").replace("alg1", "optimised").to_ascii_uppercase();
+        self.panels.push((rank, caption, img, diff));
+        Ok(())
+    }
+
+    /// Writes the composite `<class>-figure4.png`.
+    ///
+    /// # Errors
+    /// Writing errors.
+    pub fn finish(mut self) -> Result<()> {
+        self.panels.sort_by_key(|p| p.0);
+        let size = self.scene.size[0];
+        let (truth_img, truth_texture) = self.truth;
+        let mut renders = vec![("TRUTH".to_string(), truth_img)];
+        let mut diffs = vec![truth_texture];
+        for (_, caption, img, diff) in self.panels {
+            renders.push((caption, img));
+            diffs.push(diff);
+        }
+        let (dir, class) = (&self.dir, &self.class);
+        // One exposure for the whole row, from the truth: its 99th-percentile luminance → 0.85.
+        let mut lum: Vec<f32> = (0..size * size)
+            .map(|i| {
+                let [r, g, b] = renders[0].1.pixel(i % size, i / size);
+                0.2126 * r + 0.7152 * g + 0.0722 * b
+            })
+            .filter(|v| *v > 0.0)
+            .collect();
+        lum.sort_by(f32::total_cmp);
+        let p99 = lum.get(lum.len() * 99 / 100).copied().unwrap_or(1.0).max(1e-6);
+        let gain = 0.85 / p99;
+
+        let (label_h, gap) = (14usize, 4usize);
+        let width = renders.len() * (size + gap) + gap;
+        let height = 2 * (label_h + size) + 3 * gap + label_h;
+        let mut img = RgbImage::from_pixel(width as u32, height as u32, Rgb([24, 24, 24]));
+        let white = [230, 230, 230];
+        // The 5×7 font advances 6 pixels a character: cut labels to the image width.
+        let fit = |text: &str| text.chars().take(size / 6).collect::<String>();
+        for (i, (label, render)) in renders.iter().enumerate() {
+            let x0 = gap + i * (size + gap);
+            btf_synth::sheet::draw_text(&mut img, x0, gap, 1, &fit(label), white);
+            for y in 0..size {
+                for x in 0..size {
+                    let px = render.pixel(x, y).map(|v| {
+                        (btf_render::srgb_encode((v * gain).clamp(0.0, 1.0)) * 255.0).round() as u8
+                    });
+                    img.put_pixel((x0 + x) as u32, (gap + label_h + y) as u32, Rgb(px));
+                }
+            }
+            let caption = if i == 0 { "TEXTURE" } else { "DIFF X20" };
+            let y1 = 2 * gap + label_h + size;
+            btf_synth::sheet::draw_text(&mut img, x0, y1, 1, &fit(caption), white);
+            let small = &diffs[i];
+            let (sw, sh) = (small.width() as usize, small.height() as usize);
+            for y in 0..size {
+                for x in 0..size {
+                    let p = small.get_pixel((x * sw / size) as u32, (y * sh / size) as u32);
+                    img.put_pixel((x0 + x) as u32, (y1 + label_h + y) as u32, *p);
+                }
+            }
+        }
+        save_png(&dir.join(format!("{class}-figure4.png")), &img)
+    }
 }
 
 /// The texture of `btf` at one (light, view) pair, exposed so its 99th percentile is 0.85,

@@ -51,6 +51,9 @@ pub struct Preset {
     pub sweeps: bool,
     /// Number of budgets of the sample sweep (spaced geometrically).
     pub sweep_points: usize,
+    /// Bound reconstructions by the training range (`btf_recon::Guard::Training`), as
+    /// `btf reconstruct` does by default; `false` reports the paper's raw `U (MU)⁺ B̃`.
+    pub guard: bool,
 }
 
 impl Preset {
@@ -63,7 +66,7 @@ impl Preset {
     /// - `quick`: all nine classes, 24×24 texels on the UBO2003 81-direction set, a 5×5
     ///   parabolic grid (21 × 21 = 441 pairs, 6.7 % of 6561, the paper's 6 %); minutes.
     /// - `medium`: all nine, 48×48 texels on the 151-direction dome with the paper's pmap7
-    ///   (1369 of 22801 pairs); about an hour on 2 cores.
+    ///   (1369 of 22801 pairs); hours on 2 cores, run it in the background.
     /// - `paper`: the paper's scale, 128×128 texels at 151×151 directions, ABRDF and ABTF
     ///   bases of 2048; many hours, run it in the background (`cargo xtask paper`).
     ///
@@ -91,6 +94,7 @@ impl Preset {
             render_size: 160,
             sweeps: false,
             sweep_points: 6,
+            guard: true,
         };
         Ok(match name {
             "tiny" => Preset {

@@ -9,8 +9,7 @@ use btf_model::{
     fit_cluster,
 };
 use btf_recon::{
-    ChannelModels, CrossValidation, Guard, ReconParams, Solver, channel_errors, evaluate,
-    project_model11,
+    ChannelModels, CrossValidation, Guard, ReconParams, Solver, evaluate, projection_error,
 };
 use btf_sampling::{Budget, PairRows, SampleSet, StrategyParams, strategy_by_name};
 use btf_synth::{Class, ClassSource, MaterialSpec, SynthOptions};
@@ -185,6 +184,9 @@ fn sweep_point(
     Ok(SweepPoint { model: label.into(), k, pairs, strategy, kappa, log_y })
 }
 
+/// Training materials larger than this (all of a class's together) are not held in memory.
+const IN_MEMORY_TRAINING_BYTES: usize = 8 << 30;
+
 fn fit(
     source: &dyn MaterialSource,
     kind: ModelKind,
@@ -222,16 +224,36 @@ impl std::ops::Index<usize> for Truncated {
     }
 }
 
+/// The guard of reconstructions with `model`: its recorded training range, unless off.
+fn guard_of(model: &ClusterModel, on: bool) -> Guard {
+    match (on, model.info().value_range) {
+        (false, _) => Guard::Off,
+        (true, Some(range)) => Guard::Training(range),
+        (true, None) => Guard::Measured,
+    }
+}
+
 /// The model's three channels truncated to `k` vectors (each clamped to what it has).
-fn truncated(model: &ClusterModel, k: usize) -> Truncated {
+fn truncated(model: &ClusterModel, k: usize, guard: bool) -> Truncated {
     Truncated {
         channels: ModelChannel::ALL.map(|c| {
             let mut m = model.channel(c).clone();
             m.truncate(k);
             m
         }),
-        guard: model.info().value_range.map_or(Guard::Measured, Guard::Training),
+        guard: guard_of(model, guard),
     }
+}
+
+/// [`truncated`] of a model no longer needed whole: its channels are moved, not copied
+/// (an ABTF model at the paper's size is 5 GB).
+fn into_truncated(model: ClusterModel, k: usize, guard: bool) -> Truncated {
+    let guard = guard_of(&model, guard);
+    let mut channels = model.into_channels();
+    for m in &mut channels {
+        m.truncate(k);
+    }
+    Truncated { channels, guard }
 }
 
 fn refs(models: &Truncated) -> ChannelModels<'_> {
@@ -239,14 +261,37 @@ fn refs(models: &Truncated) -> ChannelModels<'_> {
     [&m[0] as &dyn LinearModel, &m[1], &m[2]]
 }
 
+/// Projection errors per channel; `log_y`, when given, is the log-Y error already known
+/// for this very basis (from Table 1) and is not computed again.
 fn projection(
     models: &Truncated,
+    log_y: Option<f64>,
     test11: &Btf,
     progress: &dyn Progress,
 ) -> Result<[f64; 3]> {
-    let proj =
-        project_model11(&refs(models), test11, ReconParams::default().batch_bytes, progress)?;
-    Ok(channel_errors(test11, &proj)?.to_array())
+    let batch = ReconParams::default().batch_bytes;
+    let mut out = [0.0; 3];
+    for (c, slot) in out.iter_mut().enumerate() {
+        *slot = match (c, log_y) {
+            (0, Some(e)) => e,
+            _ => projection_error(&models[c], test11, c, batch, progress)?,
+        };
+    }
+    Ok(out)
+}
+
+/// The log-Y projection error of a model truncated to `k` vectors (Table 1), copying only
+/// the log-Y channel.
+fn log_y_projection(
+    model: &ClusterModel,
+    k: usize,
+    test11: &Btf,
+    progress: &dyn Progress,
+) -> Result<f64> {
+    let mut log_y = model.channel(ModelChannel::LogY).clone();
+    log_y.truncate(k);
+    let batch = ReconParams::default().batch_bytes;
+    Ok(projection_error(&log_y, test11, 0, batch, progress)?)
 }
 
 /// Projection error of the held-out log Y channel on its own rank-`k` SVD (Table 1 "FMF").
@@ -323,19 +368,50 @@ pub fn run_class(
     let mut clock = Stopwatch::new();
     let options = SynthOptions::default();
 
-    let train = ClassSource::training(class, preset.size, sampling.clone(), sampling.clone())
-        .with_seed(preset.seed);
-    let train = clock.stage(format!("{id}/synth"), || MemorySource::generate(&train, progress))?;
+    let class_source =
+        ClassSource::training(class, preset.size, sampling.clone(), sampling.clone())
+            .with_seed(preset.seed);
+    // Both fits read every training material. Held in memory they are generated once; past
+    // IN_MEMORY_TRAINING_BYTES (the paper preset's 11 materials are 49 GB) each fit
+    // generates them again, one at a time (generation is deterministic: the same data).
+    let pairs = sampling.len() * sampling.len();
+    let train_bytes = class_source.len() * preset.size * preset.size * pairs * 3 * 4;
+    let in_memory = if train_bytes <= IN_MEMORY_TRAINING_BYTES {
+        Some(
+            clock
+                .stage(format!("{id}/synth"), || MemorySource::generate(&class_source, progress))?,
+        )
+    } else {
+        log::info!(
+            "{id}: training materials ({:.1} GB) generated on demand by each fit",
+            train_bytes as f64 / 1e9
+        );
+        None
+    };
+    let train: &dyn MaterialSource = match &in_memory {
+        Some(m) => m,
+        None => &class_source,
+    };
     let spec = MaterialSpec { class, index: 12, size: preset.size, seed: preset.seed };
     let test = clock.stage(format!("{id}/synth-test"), || {
         btf_synth::generate(&spec, &sampling, &sampling, &options, progress)
     })?;
-    let mut test11 = test.clone();
+    // Figure 4 renders the truth now; the reconstructions are rendered as they are made,
+    // so only the colour-model-11 truth is kept from here on.
+    let mut figure = match figures_dir {
+        Some(dir) if preset.render_size > 0 => {
+            Some(clock.stage(format!("{id}/figure-truth"), || {
+                figures::Figure4::new(dir, id, &test, preset.render_size, progress)
+            })?)
+        }
+        _ => None,
+    };
+    let mut test11 = test;
     test11.encode_model11()?;
 
     let abrdf = clock.stage(format!("{id}/fit-abrdf"), || {
         fit(
-            &train,
+            train,
             ModelKind::Abrdf,
             preset.abrdf_components,
             preset.abrdf_keep,
@@ -345,7 +421,7 @@ pub fn run_class(
     })?;
     let abtf = clock.stage(format!("{id}/fit-abtf"), || {
         fit(
-            &train,
+            train,
             ModelKind::Abtf { patch: preset.patch },
             preset.abtf_components,
             preset.abtf_keep,
@@ -353,7 +429,7 @@ pub fn run_class(
             progress,
         )
     })?;
-    drop(train);
+    drop(in_memory);
 
     // Table 1.
     let (own_projection, abrdf_projection, abtf_projection) =
@@ -361,24 +437,34 @@ pub fn run_class(
             let own = own_projection(&test11, preset.own_rank, preset.seed)?;
             let mut a = Vec::new();
             for &k in &preset.abrdf_table1 {
-                a.push((k, projection(&truncated(&abrdf, k), &test11, progress)?[0]));
+                a.push((k, log_y_projection(&abrdf, k, &test11, progress)?));
             }
             let mut b = Vec::new();
             for &k in &preset.abtf_table1 {
-                b.push((k, projection(&truncated(&abtf, k), &test11, progress)?[0]));
+                b.push((k, log_y_projection(&abtf, k, &test11, progress)?));
             }
             Ok((own, a, b))
         })?;
 
     // Table 2.
-    let abrdf2 = truncated(&abrdf, preset.abrdf_table2);
-    let abtf2 = truncated(&abtf, preset.abtf_keep);
+    let abrdf2 = truncated(&abrdf, preset.abrdf_table2, preset.guard);
+    // The whole ABTF model is needed again only by the sweeps.
+    let (abtf2, abtf) = if preset.sweeps {
+        (truncated(&abtf, preset.abtf_keep, preset.guard), Some(abtf))
+    } else {
+        (into_truncated(abtf, preset.abtf_keep, preset.guard), None)
+    };
     let table2_k = [abrdf2[0].components(), abtf2[0].components()];
-    let abrdf_proj = projection(&abrdf2, &test11, progress)?;
-    let abtf_proj = projection(&abtf2, &test11, progress)?;
+    // Table 1 has the log-Y projection of these sizes already when it lists them.
+    let known = |table1: &[(usize, f64)], k: usize| table1.iter().find(|e| e.0 == k).map(|e| e.1);
+    let abrdf_proj = clock.stage(format!("{id}/projection-abrdf"), || {
+        projection(&abrdf2, known(&abrdf_projection, table2_k[0]), &test11, progress)
+    })?;
+    let abtf_proj = clock.stage(format!("{id}/projection-abtf"), || {
+        projection(&abtf2, known(&abtf_projection, table2_k[1]), &test11, progress)
+    })?;
     let pmap = format!("pmap{}", preset.pmap_grid);
     let params = StrategyParams { steps: Some(preset.alg1_steps), patience: None };
-    let mut outputs: Vec<(String, Btf)> = Vec::new();
     let mut run_model = |label: &str, models: &Truncated| -> Result<Vec<SamplingResult>> {
         let log_y: &dyn LinearModel = &models[0];
         let pmap_set = clock.stage(format!("{id}/sample-{label}-{pmap}"), || {
@@ -397,9 +483,13 @@ pub fn run_class(
         for set in [pmap_set, opt_set] {
             let name = set.strategy.clone();
             let rec = clock.stage(format!("{id}/reconstruct-{label}-{name}"), || {
-                reconstruct(models, &test, set, progress)
+                reconstruct(models, &test11, set, progress)
             })?;
-            outputs.push((format!("{label}-{name}"), rec.btf));
+            if let Some(figure) = &mut figure {
+                clock.stage(format!("{id}/figure-{label}-{name}"), || {
+                    figure.add(&format!("{label}-{name}"), &rec.btf, progress)
+                })?;
+            }
             results.push(rec.result);
         }
         Ok(results)
@@ -408,12 +498,12 @@ pub fn run_class(
     let abtf_samplings = run_model("abtf", &abtf2)?;
 
     let (mut sweep_samples, mut sweep_basis) = (Vec::new(), Vec::new());
-    if preset.sweeps {
+    if let Some(abtf) = &abtf {
         let pmap_pairs = abtf_samplings.first().map_or(0, |r| r.pairs);
         clock.stage(format!("{id}/sweeps"), || -> Result<()> {
             for (label, models, full, sizes, done) in [
                 ("abrdf", &abrdf2, &abrdf, &preset.abrdf_table1, &abrdf_samplings),
-                ("abtf", &abtf2, &abtf, &preset.abtf_table1, &abtf_samplings),
+                ("abtf", &abtf2, abtf, &preset.abtf_table1, &abtf_samplings),
             ] {
                 let log_y: &dyn LinearModel = &models[0];
                 let least = log_y.components().div_ceil(log_y.kind().texels_per_column());
@@ -425,14 +515,14 @@ pub fn run_class(
                         preset.seed,
                         progress,
                     )?;
-                    sweep_samples.push(sweep_point(label, models, &test, set, true, progress)?);
+                    sweep_samples.push(sweep_point(label, models, &test11, set, true, progress)?);
                 }
                 let Some(set) = done.get(1).and_then(|r| r.set.clone()) else { continue };
                 for &k in sizes.iter().filter(|&&k| k <= log_y.components()) {
                     let point = sweep_point(
                         label,
-                        &truncated(full, k),
-                        &test,
+                        &truncated(full, k, preset.guard),
+                        &test11,
                         set.clone(),
                         false,
                         progress,
@@ -444,12 +534,8 @@ pub fn run_class(
         })?;
     }
 
-    if let Some(dir) = figures_dir
-        && preset.render_size > 0
-    {
-        clock.stage(format!("{id}/figures"), || {
-            figures::render_comparison(dir, id, &test, &outputs, preset.render_size, progress)
-        })?;
+    if let Some(figure) = figure {
+        clock.stage(format!("{id}/figures"), || figure.finish())?;
     }
 
     Ok(ClassResult {

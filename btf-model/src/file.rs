@@ -398,6 +398,11 @@ impl ClusterModel {
         &self.channels
     }
 
+    /// The three channel models, in `ModelChannel::ALL` order, without copying them.
+    pub fn into_channels(self) -> [ChannelModel; 3] {
+        self.channels
+    }
+
     /// Writes the model file atomically (see the module docs for the layout).
     ///
     /// # Errors
@@ -497,8 +502,13 @@ impl ClusterModel {
         let samples = models.iter().map(|m| m.info.samples).sum();
         let fit = serde_json::json!({ "merged": models.iter().map(|m| m.info.fit.clone()).collect::<Vec<_>>(), "keep": keep });
         let range = union_ranges(models.iter().map(|m| m.info.value_range.as_ref()));
-        Ok(ClusterModel::new(channels.try_into().expect("three channels"), materials, samples, fit)?
-            .with_value_range(range))
+        Ok(ClusterModel::new(
+            channels.try_into().expect("three channels"),
+            materials,
+            samples,
+            fit,
+        )?
+        .with_value_range(range))
     }
 }
 

@@ -115,10 +115,8 @@ pub fn value_range(values: &[f32]) -> [f32; 2] {
 pub fn widen(ranges: ChannelRanges, luminance_factor: f32, chroma_margin: f32) -> ChannelRanges {
     let mut out = ranges;
     let ln = luminance_factor.ln();
-    out[ModelChannel::LogY.index()] = [
-        (ranges[0][0] - ln).max(LOG_Y_FLOOR),
-        (ranges[0][1] + ln).max(LOG_Y_FLOOR),
-    ];
+    out[ModelChannel::LogY.index()] =
+        [(ranges[0][0] - ln).max(LOG_Y_FLOOR), (ranges[0][1] + ln).max(LOG_Y_FLOOR)];
     for c in [ModelChannel::UOverY.index(), ModelChannel::VOverY.index()] {
         let [lo, hi] = ranges[c];
         let m = (chroma_margin * (hi - lo)).max(Guard::CHROMA_MARGIN_MIN);

@@ -47,13 +47,14 @@ pub use cv::{CrossValidation, CvReport, ModelChoice, choose_model, cross_validat
 pub use error::{Error, Result};
 pub use guard::{ChannelRanges, Guard, GuardReport, value_range, widen};
 pub use material::{
-    ChannelModels, ChannelReport, Evaluation, ReconParams, ReconReport, evaluate,
-    project_model11, reconstruct_material, reconstruct_model11, sample_pairs,
+    ChannelModels, ChannelReport, Evaluation, ReconParams, ReconReport, evaluate, project_model11,
+    reconstruct_material, reconstruct_model11, sample_pairs,
 };
 pub use measurement::{DEFAULT_DIRECTION_TOLERANCE_DEG, Measurement, Noise, match_directions};
 pub use metrics::{
-    ChannelErrors, btf_relative_error, channel_errors, difference_image, error_map,
-    out_of_range_fraction, psnr, psnr_clamped, relative_error, write_png,
+    ChannelErrors, RgbComparison, btf_relative_error, channel_errors, compare_rgb,
+    difference_image, error_map, out_of_range_fraction, projection_error, projection_errors, psnr,
+    psnr_clamped, relative_error, write_png,
 };
 pub use patches::{DEFAULT_BATCH_BYTES, PatchGrid};
 pub use reconstructor::{Reconstructor, SolveInfo, Solver, default_rcond, project_into};

@@ -61,7 +61,7 @@ pub struct ChannelReport {
     pub cross_validation: Option<CvReport>,
 }
 
-fn check_models(
+pub(crate) fn check_models(
     models: &ChannelModels<'_>,
     lights: &btf_io::Sampling,
     views: &btf_io::Sampling,
@@ -278,20 +278,23 @@ pub fn evaluate(
     params: &ReconParams,
     progress: &dyn Progress,
 ) -> Result<(Evaluation, Btf)> {
-    let (rgb, model11) = if full.is_model11() {
-        let mut rgb = full.clone();
-        rgb.decode_model11()?;
-        (rgb, full.clone())
+    // Only one copy of the truth is held besides the caller's: the model-11 form the errors
+    // are taken in (the caller's own if it is model 11); RGB values are decoded as needed.
+    let encoded;
+    let model11 = if full.is_model11() {
+        full
     } else {
         let mut m = full.clone();
         m.encode_model11()?;
-        (full.clone(), m)
+        encoded = m;
+        &encoded
     };
-    let measurement = Measurement::simulate(&rgb, pairs, noise)?;
+    let measurement = Measurement::simulate_rgb(full, pairs, noise)?;
     let start = Instant::now();
     let (mut rec, report) = reconstruct_model11(models, &measurement, params, progress)?;
+    drop(measurement);
     let mut seconds = start.elapsed().as_secs_f64();
-    let rec_error = metrics::channel_errors(&model11, &rec)?;
+    let rec_error = metrics::channel_errors(model11, &rec)?;
     let start = Instant::now();
     rec.decode_model11()?;
     let mut guard = report.guard;
@@ -299,30 +302,17 @@ pub fn evaluate(
         guard.negative_rgb = zero_negative_rgb(&mut rec);
     }
     seconds += start.elapsed().as_secs_f64();
-    let rgb_error = metrics::btf_relative_error(&rgb, &rec)?;
-    let psnr_rgb = metrics::psnr(&rgb, &rec)?;
-    let psnr_rgb_clamped = metrics::psnr_clamped(&rgb, &rec)?;
-    let out_of_range = metrics::out_of_range_fraction(&rgb, &rec)?;
-    drop(rgb);
-    // The projection one channel at a time, so only one extra plane is held.
-    let plane = model11.texels() * model11.pairs();
-    let mut buf = vec![0.0f32; plane];
-    let mut proj = [0.0; 3];
-    for (c, model) in models.iter().enumerate() {
-        let grid = PatchGrid::new(model11.width(), model11.height(), model.kind().patch())?;
-        let src = &model11.data()[c * plane..(c + 1) * plane];
-        project_into(*model, src, grid, &mut buf, params.batch_bytes, &NoProgress)?;
-        proj[c] = metrics::relative_error(src, &buf);
-    }
-    let projection_error = ChannelErrors::from_array(proj);
+    let rgb = metrics::compare_rgb(full, &rec)?;
+    let projection_error =
+        metrics::projection_errors(models, model11, params.batch_bytes, &NoProgress)?;
     Ok((
         Evaluation {
             projection_error,
             reconstruction_error: rec_error,
-            rgb_error,
-            psnr_rgb,
-            psnr_rgb_clamped,
-            out_of_range,
+            rgb_error: rgb.relative_error,
+            psnr_rgb: rgb.psnr,
+            psnr_rgb_clamped: rgb.psnr_clamped,
+            out_of_range: rgb.out_of_range,
             guard,
             seconds,
             channels: report.channels,

@@ -128,6 +128,37 @@ impl Measurement {
         })
     }
 
+    /// Simulates a lab measuring `full` at `pairs`: the values in linear RGB, optionally
+    /// with [`Noise`] (which acts on RGB, as a sensor's does). `full` may be linear RGB or
+    /// colour model 11; in the latter case only the measured values are decoded, so a
+    /// large material is never held twice.
+    ///
+    /// # Errors
+    /// As [`Measurement::simulate`].
+    pub fn simulate_rgb(
+        full: &Btf,
+        pairs: &[(usize, usize)],
+        noise: Option<&Noise>,
+    ) -> Result<Self> {
+        if !full.is_model11() {
+            return Self::simulate(full, pairs, noise);
+        }
+        if let Some(noise) = noise {
+            noise.check()?;
+        }
+        let mut m = Self::simulate(full, pairs, None)?;
+        let plane = m.texels() * m.pairs.len();
+        let (a, rest) = m.data.split_at_mut(plane);
+        let (b, c) = rest.split_at_mut(plane);
+        btf_color::decode_model11_planar(a, b, c);
+        m.channels = Btf::rgb_names();
+        if let Some(noise) = noise {
+            let (nc, texels, ns) = (m.channels.len(), m.texels(), m.pairs.len());
+            apply_noise(&mut m.data, nc, texels, ns, noise);
+        }
+        Ok(m)
+    }
+
     /// A measurement from a lab's images (an exr-dir read by [`btf_io::read_exr_dir`]):
     /// each image's light and view direction is matched to the nearest direction of
     /// `lights` and `views` (the model's samplings); farther than `tolerance_deg` is an

@@ -178,6 +178,191 @@ pub fn out_of_range_fraction(reference: &Btf, estimate: &Btf) -> Result<f64> {
     Ok(outside as f64 / e.len() as f64)
 }
 
+/// How a linear-RGB estimate compares with its reference, all values at once.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RgbComparison {
+    /// `‖estimate − reference‖_F / ‖reference‖_F` ([`btf_relative_error`]).
+    pub relative_error: f64,
+    /// [`psnr`] of the estimate as it is.
+    pub psnr: f64,
+    /// [`psnr_clamped`].
+    pub psnr_clamped: f64,
+    /// [`out_of_range_fraction`].
+    pub out_of_range: f64,
+}
+
+/// Texels per block of [`compare_rgb`]: a block of a colour-model-11 reference is decoded
+/// into three scratch planes of about 16 MiB each.
+fn block_texels(pairs: usize) -> usize {
+    ((4usize << 20) / pairs.max(1)).max(1)
+}
+
+/// Calls `f(reference_rgb_planes, estimate_planes)` for consecutive blocks of texels; a
+/// colour-model-11 reference is decoded block by block into scratch planes.
+fn for_rgb_blocks(reference: &Btf, estimate: &Btf, mut f: impl FnMut([&[f32]; 3], [&[f32]; 3])) {
+    let (n, m) = (reference.pairs(), reference.texels());
+    let plane = n * m;
+    let step = block_texels(n);
+    let (r, e) = (reference.data(), estimate.data());
+    let mut scratch: [Vec<f32>; 3] = Default::default();
+    for t0 in (0..m).step_by(step) {
+        let range = t0 * n..(t0 + step).min(m) * n;
+        let est = [0, 1, 2].map(|c| &e[c * plane + range.start..c * plane + range.end]);
+        if reference.is_model11() {
+            for (c, buf) in scratch.iter_mut().enumerate() {
+                buf.clear();
+                buf.extend_from_slice(&r[c * plane + range.start..c * plane + range.end]);
+            }
+            let [a, b, c] = &mut scratch;
+            btf_color::decode_model11_planar(a, b, c);
+            f([&scratch[0], &scratch[1], &scratch[2]], est);
+        } else {
+            f([0, 1, 2].map(|c| &r[c * plane + range.start..c * plane + range.end]), est);
+        }
+    }
+}
+
+/// Compares a linear-RGB estimate with a reference given in linear RGB or in colour model
+/// 11 (decoded a block of texels at a time, so a large reference is never held twice):
+/// relative error, PSNR plain and clamped, out-of-range share, in one call.
+///
+/// # Errors
+/// [`Error::Mismatch`] unless both have the same shape and three channels, and the
+/// estimate is linear RGB.
+pub fn compare_rgb(reference: &Btf, estimate: &Btf) -> Result<RgbComparison> {
+    let same = reference.width() == estimate.width()
+        && reference.height() == estimate.height()
+        && reference.pairs() == estimate.pairs()
+        && reference.channel_count() == 3
+        && estimate.channel_count() == 3
+        && !estimate.is_model11();
+    if !same {
+        return Err(Error::Mismatch(format!(
+            "cannot compare a {}×{} BTF of {:?} with a {}×{} estimate of {:?} in linear RGB",
+            reference.width(),
+            reference.height(),
+            reference.channel_names(),
+            estimate.width(),
+            estimate.height(),
+            estimate.channel_names()
+        )));
+    }
+    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for_rgb_blocks(reference, estimate, |r, _| {
+        for plane in r {
+            let (a, b) = range(plane);
+            (lo, hi) = (lo.min(a), hi.max(b));
+        }
+    });
+    let limit = 2.0 * hi;
+    // (Σ (e−r)², Σ (clamp(e)−r)², Σ r², values outside [0, 2·max])
+    let mut sums = (0.0f64, 0.0f64, 0.0f64, 0usize);
+    for_rgb_blocks(reference, estimate, |r, e| {
+        for (rp, ep) in r.iter().zip(e) {
+            let part = rp
+                .par_chunks(1 << 14)
+                .zip(ep.par_chunks(1 << 14))
+                .map(|(rc, ec)| {
+                    let mut acc = (0.0f64, 0.0f64, 0.0f64, 0usize);
+                    for (&a, &b) in rc.iter().zip(ec) {
+                        let (a64, b64) = (f64::from(a), f64::from(b));
+                        acc.0 += (b64 - a64) * (b64 - a64);
+                        let c = f64::from(b.clamp(lo, hi));
+                        acc.1 += (c - a64) * (c - a64);
+                        acc.2 += a64 * a64;
+                        acc.3 += usize::from(!(b >= 0.0 && b <= limit));
+                    }
+                    acc
+                })
+                .reduce(|| (0.0, 0.0, 0.0, 0), |x, y| (x.0 + y.0, x.1 + y.1, x.2 + y.2, x.3 + y.3));
+            sums = (sums.0 + part.0, sums.1 + part.1, sums.2 + part.2, sums.3 + part.3);
+        }
+    });
+    let count = reference.data().len() as f64;
+    let peak = f64::from(lo.abs().max(hi.abs()));
+    let psnr_of = |se: f64| {
+        let mse = se / count;
+        if mse == 0.0 { f64::INFINITY } else { 10.0 * (peak * peak / mse).log10() }
+    };
+    let relative_error = if sums.2 > 0.0 {
+        (sums.0 / sums.2).sqrt()
+    } else if sums.0 == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
+    };
+    Ok(RgbComparison {
+        relative_error,
+        psnr: psnr_of(sums.0),
+        psnr_clamped: psnr_of(sums.1),
+        out_of_range: if count > 0.0 { sums.3 as f64 / count } else { 0.0 },
+    })
+}
+
+/// The per-channel relative error of the projection `U(UᵀB)` of a colour-model-11 BTF onto
+/// the models (same patch layout and blending as a reconstruction), holding one extra
+/// channel plane only.
+///
+/// # Errors
+/// [`Error::Mismatch`] unless `truth` is colour model 11 on the models' samplings; as
+/// [`crate::project_into`].
+pub fn projection_errors(
+    models: &crate::ChannelModels<'_>,
+    truth: &Btf,
+    batch_bytes: usize,
+    progress: &dyn btf_io::Progress,
+) -> Result<ChannelErrors> {
+    crate::material::check_models(models, truth.lights(), truth.views())?;
+    let mut errors = [0.0; 3];
+    for (c, model) in models.iter().enumerate() {
+        errors[c] = projection_error(*model, truth, c, batch_bytes, progress)?;
+    }
+    Ok(ChannelErrors::from_array(errors))
+}
+
+/// The relative error of the projection of one channel of a colour-model-11 BTF onto one
+/// model (the model of that channel), as [`projection_errors`] computes it per channel:
+/// Table 1 of the paper needs log Y alone.
+///
+/// # Errors
+/// [`Error::Mismatch`] unless `truth` is colour model 11 and `model` describes `channel`
+/// on the truth's samplings; as [`crate::project_into`].
+pub fn projection_error(
+    model: &dyn btf_model::LinearModel,
+    truth: &Btf,
+    channel: usize,
+    batch_bytes: usize,
+    progress: &dyn btf_io::Progress,
+) -> Result<f64> {
+    if !truth.is_model11() || channel >= 3 {
+        return Err(Error::Mismatch(format!(
+            "projection errors are taken per colour-model-11 channel (0–2); the BTF has {:?}, channel {channel} was asked for",
+            truth.channel_names()
+        )));
+    }
+    let want = btf_color::ModelChannel::ALL[channel];
+    if model.channel() != want
+        || !model.lights().same_directions(truth.lights(), 1e-6)
+        || !model.views().same_directions(truth.views(), 1e-6)
+    {
+        return Err(Error::Mismatch(format!(
+            "a {} model on {}×{} directions cannot project the {} channel of a BTF on {}×{}",
+            model.channel().name(),
+            model.lights().len(),
+            model.views().len(),
+            want.name(),
+            truth.lights().len(),
+            truth.views().len()
+        )));
+    }
+    let plane = truth.texels() * truth.pairs();
+    let mut buf = vec![0.0f32; plane];
+    let grid = crate::PatchGrid::new(truth.width(), truth.height(), model.kind().patch())?;
+    let src = &truth.data()[channel * plane..(channel + 1) * plane];
+    crate::project_into(model, src, grid, &mut buf, batch_bytes, progress)?;
+    Ok(relative_error(src, &buf))
+}
+
 /// Per texel, the RMS difference over all pairs and channels: an `H×W` map.
 ///
 /// # Errors
@@ -288,7 +473,15 @@ mod tests {
         // One value of len above 2·max = 2: the out-of-range fraction is 1/len; a negative
         // one counts too, a value at exactly 2·max does not.
         assert!((out_of_range_fraction(&r, &wild).unwrap() - 1.0 / len).abs() < 1e-15);
-        let edge = btf(|i| if i == 3 { 2.0 } else if i == 4 { -1e-6 } else { 0.0 });
+        let edge = btf(|i| {
+            if i == 3 {
+                2.0
+            } else if i == 4 {
+                -1e-6
+            } else {
+                0.0
+            }
+        });
         assert!((out_of_range_fraction(&r, &edge).unwrap() - 1.0 / len).abs() < 1e-15);
         assert_eq!(out_of_range_fraction(&r, &r).unwrap(), 0.0);
         // ‖e − r‖ / ‖r‖ over all values: one value off by 0.5.
@@ -306,5 +499,61 @@ mod tests {
         assert_eq!(img.get_pixel(0, 0).0, [255, 0, 0]);
         assert_eq!(img.get_pixel(1, 0).0, [0, 0, 0]);
         assert_eq!(difference_image(&r, &e, 3, 0, 20.0).unwrap().get_pixel(0, 0).0, [0, 0, 0]);
+    }
+
+    /// The linear-RGB figures of `compare_rgb` against a direct computation written out
+    /// here, with the reference given in RGB and in colour model 11 (decoded block-wise).
+    #[test]
+    fn rgb_comparison_agrees_with_a_direct_computation() {
+        let r = btf(|i| 0.05 + ((i * 37) % 23) as f32 * 0.04);
+        // Overshoots (one far above 2·max), a negative value and small deviations.
+        let e = btf(|i| match i {
+            5 => 40.0,
+            9 => -0.3,
+            _ => 0.05 + ((i * 37) % 23) as f32 * 0.04 + ((i % 7) as f32 - 3.0) * 0.01,
+        });
+        let (rv, ev) = (r.data(), e.data());
+        let (lo, hi) =
+            rv.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        let n = rv.len() as f64;
+        let se: f64 = rv.iter().zip(ev).map(|(&a, &b)| (f64::from(b) - f64::from(a)).powi(2)).sum();
+        let se_c: f64 = rv
+            .iter()
+            .zip(ev)
+            .map(|(&a, &b)| (f64::from(b.clamp(lo, hi)) - f64::from(a)).powi(2))
+            .sum();
+        let norm: f64 = rv.iter().map(|&a| f64::from(a).powi(2)).sum();
+        let peak = f64::from(hi);
+        let outside = ev.iter().filter(|&&b| b < 0.0 || b > 2.0 * hi).count() as f64;
+        let want = RgbComparison {
+            relative_error: (se / norm).sqrt(),
+            psnr: 10.0 * (peak * peak / (se / n)).log10(),
+            psnr_clamped: 10.0 * (peak * peak / (se_c / n)).log10(),
+            out_of_range: outside / n,
+        };
+        assert_eq!(outside, 2.0);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+        let got = compare_rgb(&r, &e).unwrap();
+        assert!(close(got.relative_error, want.relative_error), "{got:?} vs {want:?}");
+        assert!(close(got.psnr, want.psnr) && close(got.psnr_clamped, want.psnr_clamped));
+        assert_eq!(got.out_of_range, want.out_of_range);
+        // The single-figure functions say the same.
+        assert!(close(btf_relative_error(&r, &e).unwrap(), want.relative_error));
+        assert!(close(psnr(&r, &e).unwrap(), want.psnr));
+        assert!(close(psnr_clamped(&r, &e).unwrap(), want.psnr_clamped));
+        assert_eq!(out_of_range_fraction(&r, &e).unwrap(), want.out_of_range);
+        // From the colour-model-11 reference: decoding rounds each value by a few f32 ulps
+        // (exp and a 3×3 product), so the figures agree to ~1e-6 relative.
+        let mut r11 = r.clone();
+        r11.encode_model11().unwrap();
+        let got11 = compare_rgb(&r11, &e).unwrap();
+        assert!((got11.relative_error - want.relative_error).abs() <= 1e-5 * want.relative_error);
+        assert!(
+            (got11.psnr - want.psnr).abs() < 1e-4
+                && (got11.psnr_clamped - want.psnr_clamped).abs() < 1e-4
+        );
+        assert_eq!(got11.out_of_range, want.out_of_range);
+        // The estimate must be RGB.
+        assert!(compare_rgb(&r, &r11).is_err());
     }
 }

@@ -7,8 +7,8 @@ use btf_io::{Btf, Limits, NoProgress, Sampling};
 use btf_model::{ChannelModel, LinearModel, ModelKind};
 use btf_recon::{
     ChannelModels, CrossValidation, Error, Guard, Noise, PatchGrid, ReconParams, Reconstructor,
-    Solver,
-    choose_model, cross_validate, evaluate, project_into, reconstruct_material, relative_error,
+    Solver, choose_model, cross_validate, evaluate, project_into, reconstruct_material,
+    relative_error,
 };
 use ndarray::{Array1, Array2, ShapeBuilder};
 use proptest::prelude::*;
@@ -562,10 +562,7 @@ fn noise_and_solver_plumbing() {
     let full = constant_btf(3, 3, [0.4, 0.4, 0.4]);
     let pairs = random_pairs(12, 71);
     let noise = Noise { shot: 0.0, read: 1e-3, seed: 1 };
-    let params = ReconParams {
-        solver: Solver::RidgeCv(CrossValidation::default()),
-        ..raw()
-    };
+    let params = ReconParams { solver: Solver::RidgeCv(CrossValidation::default()), ..raw() };
     let (eval, _) = evaluate(&refs, &full, &pairs, Some(&noise), &params, &NoProgress).unwrap();
     assert!(eval.channels.iter().all(|c| c.cross_validation.is_some() && c.solve.lambda.is_some()));
     // Read noise 1e-3 on 0.4: the log-Y error is of the order 1e-3/0.4 relative to

@@ -121,7 +121,9 @@ fn the_guard_keeps_the_ill_conditioned_solution_in_range() {
     let guard = Guard::Training(training);
     let bounds = guard.bounds([&[], &[], &[]]).unwrap();
     // Training bounds widened: log Y by ln 2 (×2 and ½), chroma by a tenth of the span.
-    assert!((bounds[0][1] - 2f32.ln()).abs() < 1e-6 && (bounds[0][0] + 3.0 + 2f32.ln()).abs() < 1e-6);
+    assert!(
+        (bounds[0][1] - 2f32.ln()).abs() < 1e-6 && (bounds[0][0] + 3.0 + 2f32.ln()).abs() < 1e-6
+    );
     let params = ReconParams { guard, ..ReconParams::default() };
     let (rec, report) = reconstruct_model11(&refs, &meas, &params, &NoProgress).unwrap();
     assert_eq!(report.guard.mode, "training");

@@ -25,7 +25,7 @@ use crate::progress::Bars;
     peak memory of each stage. Finished classes are kept in OUT/classes/ and skipped when\n\
     the same command is run again (delete the folder to start over).")]
 pub struct Args {
-    /// Experiment size: tiny (seconds), quick (minutes), medium (about an hour), paper (the
+    /// Experiment size: tiny (seconds), quick (minutes), medium (hours), paper (the
     /// paper's scale; many hours).
     #[arg(long, default_value = "quick", value_parser = clap::builder::PossibleValuesParser::new(Preset::NAMES))]
     preset: String,
@@ -41,6 +41,10 @@ pub struct Args {
     /// Skip the renderings of figure 4.
     #[arg(long)]
     no_renderings: bool,
+    /// Report the raw reconstructions U(MU)⁺B̃, without the guard that bounds them by the
+    /// training range (as `btf reconstruct --raw`).
+    #[arg(long)]
+    raw: bool,
     /// Also sweep the number of samples (k/p² to twice the parabolic map's) and the basis
     /// size, with tables and plots in the report (`cargo xtask paper` does).
     #[arg(long)]
@@ -59,6 +63,7 @@ pub fn run(args: Args) -> Result<()> {
         preset.render_size = 0;
     }
     preset.sweeps = args.sweeps;
+    preset.guard = !args.raw;
     let figures = args.out.join("figures");
     let done_dir = args.out.join("classes");
     for dir in [&figures, &done_dir] {

@@ -124,7 +124,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             );
         }
         None => {
-            let _ = writeln!(s, "range       not recorded (reconstructions use the measured range)");
+            let _ =
+                writeln!(s, "range       not recorded (reconstructions use the measured range)");
         }
     }
     let _ = writeln!(s, "written by  {}", info.tool_version);
