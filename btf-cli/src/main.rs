@@ -2,8 +2,10 @@
 //!
 //! One verb per subcommand (`src/commands/<verb>.rs`, each an `Args` struct and a `run`
 //! function). Results go to stdout (`--json` where offered, with stable field names),
-//! progress bars and logs to stderr; an error is one `error: …` line (with its causes) and
-//! exit status 2; a closed stdout (`btf info x | head`) ends quietly with status 0.
+//! progress bars and logs to stderr; an error is one `error: …` line (each cause once),
+//! with exit status 2 for a usage error (clap) and 1 for a failure at run time; a closed
+//! stdout (`btf info x | head`) ends quietly with status 0. SIGINT and SIGTERM remove the
+//! temporary files of writes under way (`btf_io::remove_temporaries`) and exit with 130.
 
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 // Nested `if let`s read better here than let-chains; revisit when the CLI settles.
@@ -30,8 +32,9 @@ use clap::{Parser, Subcommand};
         Logging: -v (info), -vv (debug); RUST_LOG overrides."
 )]
 struct Cli {
-    /// Worker threads for the parallel parts (default: all cores, or RAYON_NUM_THREADS).
-    #[arg(long, global = true, value_name = "N")]
+    /// Worker threads for the parallel parts (default: all cores, or RAYON_NUM_THREADS;
+    /// at most 4× the available cores, and 1024).
+    #[arg(long, global = true, value_name = "N", value_parser = parse_threads)]
     threads: Option<usize>,
 
     /// More log output on stderr: -v info, -vv debug, -vvv trace.
@@ -83,6 +86,30 @@ enum Command {
     Eval(commands::eval::Args),
 }
 
+/// Most threads `--threads` accepts: more than a few per core only costs memory and time
+/// (each rayon worker has its own stack), and a huge count made the pool hang.
+fn max_threads() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+    (4 * cores).min(1024)
+}
+
+fn parse_threads(s: &str) -> Result<usize, String> {
+    let n: usize = s.parse().map_err(|e| format!("{s:?} is not a thread count: {e}"))?;
+    let max = max_threads();
+    match n {
+        0 => Err("at least 1 thread is needed".into()),
+        n if n > max => Err(format!(
+            "{n} threads is more than this machine can use (at most {max}: 4 per available core, 1024 in all)"
+        )),
+        n => Ok(n),
+    }
+}
+
+/// Exit status of a failure at run time (usage errors exit with clap's 2).
+const RUNTIME_FAILURE: u8 = 1;
+/// Exit status after SIGINT or SIGTERM (128 + SIGINT, as shells report an interrupt).
+const INTERRUPTED: i32 = 130;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let level = match cli.verbose {
@@ -95,10 +122,19 @@ fn main() -> ExitCode {
         .target(env_logger::Target::Stderr)
         .format_timestamp(None)
         .init();
+    // One run: no output may replace one of its inputs.
+    btf_io::protect_inputs();
+    // Runs on its own thread (ctrlc), so taking the registry's lock is safe there.
+    if let Err(e) = ctrlc::set_handler(|| {
+        btf_io::remove_temporaries();
+        std::process::exit(INTERRUPTED);
+    }) {
+        log::warn!("no signal handler, an interrupt may leave temporary files: {e}");
+    }
     if let Some(n) = cli.threads {
         if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
             eprintln!("error: cannot set up {n} threads: {e}");
-            return ExitCode::from(2);
+            return ExitCode::from(RUNTIME_FAILURE);
         }
     }
     let result = match cli.command {
@@ -125,10 +161,27 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(2)
+            eprintln!("error: {}", error_chain(&e));
+            ExitCode::from(RUNTIME_FAILURE)
         }
     }
+}
+
+/// The error and its causes joined by `: `, each said once: library errors often include
+/// their cause's text in their own message (`path: No such file…`) and also return it as
+/// `source()`, which anyhow's `{:#}` would print a second time.
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if !out.contains(&text) {
+            if !out.is_empty() {
+                out.push_str(": ");
+            }
+            out.push_str(&text);
+        }
+    }
+    out
 }
 
 /// Whether the error is stdout having been closed by the reader (`| head`).

@@ -94,7 +94,7 @@ fn convert_then_inspect_and_slice() {
 
     // An unknown output extension needs --format.
     let out = btf(&["convert", bdi.to_str().unwrap(), dir.path().join("x.dat").to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(out.status.code(), Some(1));
 }
 
 #[test]
@@ -128,23 +128,65 @@ fn texture_writes_a_png_of_the_texture_size() {
         "-o",
         png.to_str().unwrap(),
     ]);
-    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("light index 9 is out of range"));
 }
 
 #[test]
-fn errors_are_one_line_with_status_2() {
+fn errors_are_one_line_with_status_1() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.btf");
     std::fs::write(&bad, b"!DFMF08FCR\x10\x00\x00\x00").unwrap();
     let out = btf(&["info", bad.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.starts_with("error: ") && err.ends_with('\n') && err.lines().count() == 1, "{err}");
     assert!(err.contains("bad.btf") && err.contains("byte 14"), "{err}");
     assert!(out.stdout.is_empty());
+    // An I/O error says its cause once.
     let missing = btf(&["info", dir.path().join("none.btf").to_str().unwrap()]);
-    assert_eq!(missing.status.code(), Some(2));
+    assert_eq!(missing.status.code(), Some(1));
+    let err = String::from_utf8(missing.stderr).unwrap();
+    assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
+    assert!(err.contains("none.btf"), "{err}");
+    // A usage error is clap's, status 2.
+    let usage = btf(&["info", "--no-such-flag"]);
+    assert_eq!(usage.status.code(), Some(2));
+}
+
+/// Resources that would hang or exhaust the machine are refused at once.
+#[test]
+fn absurd_thread_counts_and_special_files_are_refused() {
+    let out = btf(&["--threads", "100000", "info", "x.btf"]);
+    assert_eq!(out.status.code(), Some(2), "a usage error");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("100000 threads is more than this machine can use"), "{err}");
+    assert_eq!(btf(&["--threads", "0", "info", "x.btf"]).status.code(), Some(2));
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe.btf");
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    for (path, kind) in
+        [(fifo.as_path(), "a FIFO"), (dir.path(), "a folder"), (Path::new("/dev/zero"), "a device")]
+    {
+        let out = btf(&["info", path.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(1), "{}", path.display());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(&format!("is {kind}, not a regular file")), "{err}");
+    }
+}
+
+/// An output that is one of the inputs is refused, whatever the path says.
+#[test]
+fn an_output_that_is_an_input_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, bdi) = sample(dir.path());
+    let before = std::fs::read(&bdi).unwrap();
+    let same = dir.path().join(".").join(bdi.file_name().unwrap());
+    let out = btf(&["convert", bdi.to_str().unwrap(), same.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("is an input of this run"), "{err}");
+    assert_eq!(std::fs::read(&bdi).unwrap(), before);
 }
 
 #[test]

@@ -77,7 +77,7 @@ fn texture_as_exr_is_the_linear_texture() {
     }
     let bad =
         btf(&["texture", bdi.to_str().unwrap(), "--light", "0", "--view", "0", "-o", "x.tif"]);
-    assert_eq!(bad.status.code(), Some(2));
+    assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains(".png or .exr"));
 }
 

@@ -5,8 +5,6 @@
 mod common;
 use common::{btf, ok};
 
-use std::path::Path;
-
 const TOY: [&str; 12] = [
     "--class",
     "gravel",
@@ -29,12 +27,6 @@ fn args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
     v
 }
 
-fn tensors(path: &Path) -> Vec<u8> {
-    let bytes = std::fs::read(path).unwrap();
-    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
-    bytes[8 + n..].to_vec()
-}
-
 #[test]
 fn sharded_fit_writes_the_same_model_and_model_info_reads_it() {
     let dir = tempfile::tempdir().unwrap();
@@ -48,7 +40,11 @@ fn sharded_fit_writes_the_same_model_and_model_info_reads_it() {
     }
     assert_eq!(std::fs::read_dir(&ck).unwrap().count(), 9);
     ok(&["fit", "--merge", &ck, "-o", &sharded]);
-    assert_eq!(tensors(Path::new(&single)), tensors(Path::new(&sharded)));
+    // Byte for byte, header and metadata included; and a second one-process fit too.
+    assert_eq!(std::fs::read(&single).unwrap(), std::fs::read(&sharded).unwrap());
+    let again = d("again.safetensors");
+    ok(&args(&["-o", &again]));
+    assert_eq!(std::fs::read(&single).unwrap(), std::fs::read(&again).unwrap());
 
     let json: serde_json::Value =
         serde_json::from_str(&ok(&["model-info", &sharded, "--json"])).unwrap();
@@ -72,7 +68,7 @@ fn sharded_fit_writes_the_same_model_and_model_info_reads_it() {
         "{text}"
     );
 
-    // A smaller keep at merge time; an ABRDF fit; errors are one line with status 2.
+    // A smaller keep at merge time; an ABRDF fit; errors are one line with status 1.
     ok(&["fit", "--merge", &ck, "--keep", "5", "-o", &sharded]);
     let json: serde_json::Value =
         serde_json::from_str(&ok(&["model-info", &sharded, "--json"])).unwrap();
@@ -89,7 +85,7 @@ fn sharded_fit_writes_the_same_model_and_model_info_reads_it() {
     ] {
         let out = btf(&bad);
         let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{bad:?}");
+        assert_eq!(out.status.code(), Some(1), "{bad:?}");
         assert!(
             err.starts_with("error: ") && err.trim_end().lines().count() == 1,
             "{bad:?}: {err}"

@@ -135,7 +135,7 @@ fn project_merge_and_fit_material() {
     };
     assert_eq!(bytes(&single), bytes(&sharded));
 
-    // Errors: one line, status 2.
+    // Errors: one line, status 1.
     for bad in [
         vec!["fit-material", "--class", "gravel", "-o", single.as_str()],
         vec!["merge", a.as_str(), ck.as_str(), "-o", merged.as_str()],
@@ -143,7 +143,7 @@ fn project_merge_and_fit_material() {
     ] {
         let out = btf(&bad);
         let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{bad:?}: {err}");
+        assert_eq!(out.status.code(), Some(1), "{bad:?}: {err}");
         assert!(
             err.starts_with("error: ") && err.trim_end().lines().count() == 1,
             "{bad:?}: {err}"

@@ -89,7 +89,9 @@ fn render_writes_png_and_exr_and_refuses_bad_arguments() {
         ),
     ] {
         let out = btf(&args);
-        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        // A format only the run can judge is a runtime error; bad flags are clap's.
+        let want = if says == ".png or .exr" { 1 } else { 2 };
+        assert_eq!(out.status.code(), Some(want), "{args:?}");
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(says), "{args:?}: {err}");
     }

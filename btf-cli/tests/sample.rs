@@ -115,15 +115,15 @@ fn sample_then_plot() {
         let img = image::open(&png).unwrap();
         assert_eq!((img.width(), img.height()), (240, 120));
     }
-    // k = 10 needs 10 pairs: a budget of 9 is refused with the numbers, exit status 2.
+    // k = 10 needs 10 pairs: a budget of 9 is refused with the numbers, exit status 1.
     let out =
         btf(&["sample", "--model", m, "--strategy", "alg1", "--budget", "9", "-o", "/dev/null"]);
-    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.starts_with("error:") && err.contains("9 pairs") && err.contains("k = 10"),
         "{err}"
     );
     let out = btf(&["sample", "--model", m, "--strategy", "annealing", "-o", "/dev/null"]);
-    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(out.status.code(), Some(1));
 }

@@ -9,14 +9,18 @@ use crate::{Error, Result, Sampling};
 /// argument, before it is made.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Limits {
-    /// Largest single buffer, in bytes. Default 8 GiB: a 128×128 crop at 151×151 directions
-    /// (4.5 GB of f32 RGB) fits, a full 512×512 UBO2014 material (72 GB) does not.
+    /// Largest single buffer, in bytes. Default: 8 GiB (a 128×128 crop at 151×151
+    /// directions, 4.5 GB of f32 RGB, fits; a full 512×512 UBO2014 material, 72 GB, does
+    /// not), or less when the machine has less ([`Limits::machine_bytes`]).
     pub max_bytes: u64,
 }
 
+/// The fixed part of the default limit.
+const DEFAULT_MAX_BYTES: u64 = 8 << 30;
+
 impl Default for Limits {
     fn default() -> Self {
-        Limits { max_bytes: 8 << 30 }
+        Limits { max_bytes: DEFAULT_MAX_BYTES.min(Self::machine_bytes()) }
     }
 }
 
@@ -26,22 +30,69 @@ impl Limits {
         Limits { max_bytes: u64::MAX }
     }
 
+    /// What this machine can give one buffer now: the smaller of the available memory
+    /// (`MemAvailable` of `/proc/meminfo`) and the address space left under the soft
+    /// `RLIMIT_AS` (`/proc/self/limits` minus `VmSize` of `/proc/self/status`);
+    /// `u64::MAX` where these cannot be read (not Linux).
+    pub fn machine_bytes() -> u64 {
+        let kib = |text: &str, key: &str| -> Option<u64> {
+            let line = text.lines().find(|l| l.starts_with(key))?;
+            line[key.len()..].split_whitespace().next()?.parse::<u64>().ok().map(|k| k * 1024)
+        };
+        let available = std::fs::read_to_string("/proc/meminfo")
+            .ok()
+            .and_then(|t| kib(&t, "MemAvailable:"))
+            .unwrap_or(u64::MAX);
+        let address_space = std::fs::read_to_string("/proc/self/limits")
+            .ok()
+            .and_then(|t| {
+                let line = t.lines().find(|l| l.starts_with("Max address space"))?;
+                line["Max address space".len()..].split_whitespace().next()?.parse::<u64>().ok()
+            })
+            .map_or(u64::MAX, |limit| {
+                let used = std::fs::read_to_string("/proc/self/status")
+                    .ok()
+                    .and_then(|t| kib(&t, "VmSize:"))
+                    .unwrap_or(0);
+                limit.saturating_sub(used)
+            });
+        available.min(address_space)
+    }
+
     /// Checks `count` elements of `elem_bytes` each against the limit; the product is
     /// computed without overflow. Returns the element count as `usize`.
     pub fn check(&self, context: &str, count: u128, elem_bytes: u128) -> Result<usize> {
         let needed = count.saturating_mul(elem_bytes);
-        if needed > self.max_bytes as u128 {
-            return Err(Error::TooLarge {
-                context: context.to_string(),
-                needed: needed.min(u64::MAX as u128) as u64,
-                limit: self.max_bytes,
-            });
-        }
-        usize::try_from(count).map_err(|_| Error::TooLarge {
+        let too_large = || Error::TooLarge {
             context: context.to_string(),
             needed: needed.min(u64::MAX as u128) as u64,
             limit: self.max_bytes,
-        })
+        };
+        if needed > self.max_bytes as u128 {
+            return Err(too_large());
+        }
+        usize::try_from(count).map_err(|_| too_large())
+    }
+
+    /// An empty vector with room for `count` elements, checked against the limit and
+    /// reserved fallibly, so that an allocation the system refuses is an
+    /// [`Error::TooLarge`] rather than an abort.
+    pub fn try_with_capacity<T>(&self, context: &str, count: u128) -> Result<Vec<T>> {
+        let n = self.check(context, count, std::mem::size_of::<T>().max(1) as u128)?;
+        let mut v = Vec::new();
+        v.try_reserve_exact(n).map_err(|_| Error::TooLarge {
+            context: format!("{context} (the system refused the allocation)"),
+            needed: (n as u64).saturating_mul(std::mem::size_of::<T>() as u64),
+            limit: self.max_bytes,
+        })?;
+        Ok(v)
+    }
+
+    /// `count` copies of `value`, as [`Limits::try_with_capacity`].
+    pub fn try_filled<T: Clone>(&self, context: &str, count: u128, value: T) -> Result<Vec<T>> {
+        let mut v = self.try_with_capacity(context, count)?;
+        v.resize(v.capacity().min(count as usize), value);
+        Ok(v)
     }
 }
 
@@ -108,15 +159,17 @@ impl Btf {
     ) -> Result<Self> {
         let len =
             Self::checked_len(width, height, channels.len(), lights.len(), views.len(), limits)?;
-        Ok(Btf {
-            width,
-            height,
-            channels,
-            lights,
-            views,
-            data: vec![0.0; len],
-            metadata: Metadata::default(),
-        })
+        let data = limits.try_filled(
+            &format!(
+                "a {width}×{height} BTF with {} channels at {}×{} directions",
+                channels.len(),
+                lights.len(),
+                views.len()
+            ),
+            len as u128,
+            0.0f32,
+        )?;
+        Ok(Btf { width, height, channels, lights, views, data, metadata: Metadata::default() })
     }
 
     /// A BTF from data already laid out as `[channel][texel][pair]`.

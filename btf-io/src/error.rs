@@ -33,7 +33,7 @@ pub enum Error {
     },
     /// The data would need more memory than the configured [`crate::Limits`] allow.
     #[error(
-        "{context}: needs {needed} bytes, more than the limit of {limit} bytes (raise it with Limits::max_bytes)"
+        "{context}: needs {needed} bytes, more than the {limit} bytes this machine allows (available memory and address space); read a part of it (a crop, fewer components: --crop, --components)"
     )]
     TooLarge {
         /// What was about to be allocated (file name or description).
@@ -42,6 +42,15 @@ pub enum Error {
         needed: u64,
         /// The limit.
         limit: u64,
+    },
+    /// An output refused because writing it would destroy or corrupt something else (a
+    /// folder holding files this tool did not write, an input of the same run).
+    #[error("{}: refused: {what}", path.display())]
+    Refused {
+        /// The output.
+        path: PathBuf,
+        /// Why.
+        what: String,
     },
     /// Arguments that do not fit the data (a crop outside the texture, an index out of range).
     #[error("{0}")]
@@ -58,6 +67,20 @@ impl Error {
     /// An [`Error::Io`] for `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io { path: path.into(), source }
+    }
+
+    /// The error with `path` named in it, for errors that carry only a description
+    /// ([`Error::TooLarge`] of a buffer sized by the file); others are returned as they are.
+    #[must_use]
+    pub fn naming(self, path: &std::path::Path) -> Self {
+        match self {
+            Error::TooLarge { context, needed, limit }
+                if !context.contains(&path.display().to_string()) =>
+            {
+                Error::TooLarge { context: format!("{}: {context}", path.display()), needed, limit }
+            }
+            other => other,
+        }
     }
 
     /// An [`Error::Invalid`] for `path` at `offset`.

@@ -14,7 +14,6 @@
 //! `(row v, column l)` holds the value of pair `v·nL + l`, so the image's row-major pixel
 //! order is the BTF's pair order.
 
-use std::fs::File;
 use std::io::{BufReader, Seek};
 use std::path::Path;
 
@@ -296,7 +295,7 @@ fn channel_rank(name: &str) -> usize {
 /// is decoded; any sample type (f16, f32, u32) becomes f32. Channels come in the order
 /// `R, G, B, A`, then the others as stored.
 pub fn read_exr_image(path: &Path, limits: &Limits) -> Result<PlanarImage> {
-    let file = File::open(path).map_err(|e| Error::io(path, e))?;
+    let file = crate::open_input(path)?;
     let mut reader = BufReader::new(file);
     let meta = ::exr::meta::MetaData::read_from_buffered(&mut reader, false)
         .map_err(|e| exr_error(path, e))?;

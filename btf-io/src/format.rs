@@ -215,7 +215,7 @@ impl Parsed {
 }
 
 fn open(path: &Path) -> Result<Input<BufReader<File>>> {
-    let file = File::open(path).map_err(|e| Error::io(path, e))?;
+    let file = crate::open_input(path)?;
     let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
     Ok(Input::new(BufReader::with_capacity(1 << 16, file), path, len))
 }
@@ -322,7 +322,7 @@ pub fn read(path: &Path, options: &ReadOptions) -> Result<Btf> {
 /// [`read`] reporting progress.
 pub fn read_with(path: &Path, options: &ReadOptions, progress: &dyn Progress) -> Result<Btf> {
     let mut input = open(path)?;
-    read_input(&mut input, options, progress)
+    read_input(&mut input, options, progress).map_err(|e| e.naming(path))
 }
 
 /// [`read`] from bytes in memory (errors name the file `<bytes>`).
@@ -712,6 +712,20 @@ impl MaterialSource for FileSource {
 
     fn load(&self, index: usize) -> Result<Btf> {
         read(&self.paths[index], &self.options)
+    }
+
+    /// [`crate::file_fingerprint`] of the file plus the read options that shape the data
+    /// (crop, components, light and view selection, raw; not the memory limits).
+    fn fingerprint(&self, index: usize) -> Result<serde_json::Value> {
+        let o = &self.options;
+        Ok(serde_json::json!({
+            "file": crate::file_fingerprint(&self.paths[index])?,
+            "read": format!(
+                "crop {:?} components {:?} lights {:?} views {:?} raw {}",
+                o.crop, o.components, o.lights, o.views, o.raw
+            ),
+            "reader": concat!("btf-io ", env!("CARGO_PKG_VERSION")),
+        }))
     }
 
     /// The factors of a DFMF file whose stored channels are exactly the colour-model-11

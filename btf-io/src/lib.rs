@@ -32,6 +32,7 @@ mod factor_tests;
 mod fmf;
 mod format;
 mod header;
+mod input;
 mod manifest;
 mod planes;
 mod progress;
@@ -39,7 +40,9 @@ mod sampling;
 mod source;
 mod ubo2003;
 
-pub use atomic::{write_atomic, write_atomic_with};
+pub use atomic::{
+    TempFolder, is_temporary, list_files, remove_temporaries, write_atomic, write_atomic_with,
+};
 pub use btf::{Btf, Limits, Metadata};
 pub use dfmf::{ChannelFactors, DfmfFactors, write_dfmf_factors};
 pub use direction::Direction;
@@ -53,14 +56,15 @@ pub use format::{
     inspect, parse_header_bytes, read, read_bytes, read_dfmf_factors, read_with, write, write_with,
 };
 pub use header::Signature;
+pub use input::{is_input, note_input, open_input, protect_inputs};
 pub use manifest::{
     EXR_DIR_FORMAT, EXR_DIR_VERSION, ExrDirOptions, MANIFEST_FILE, Manifest, ManifestEntry,
-    MeasuredImage, MeasuredSet, Product, WriterInfo, read_exr_dir, read_exr_dir_btf, read_manifest,
-    write_exr_dir, write_exr_dir_with,
+    MeasuredImage, MeasuredSet, Product, WriterInfo, build_exr_dir, read_exr_dir, read_exr_dir_btf,
+    read_manifest, write_exr_dir, write_exr_dir_with,
 };
 pub use progress::{Flow, NoProgress, Progress};
 pub use sampling::Sampling;
-pub use source::MaterialSource;
+pub use source::{MaterialSource, file_fingerprint};
 pub use ubo2003::{
     Ubo2003Info, Ubo2003Kind, Ubo2003Options, inspect_ubo2003, parse_member_name, read_ubo2003,
     read_ubo2003_with, srgb_to_linear,

@@ -30,8 +30,10 @@
 //! - `writer` (optional when read): the tool, its version and the parameters it ran with.
 //! - `light_sampling`, `view_sampling` (optional): names given to the samplings.
 //!
-//! Writing is atomic per file; `manifest.json` is removed first and written last, so a
-//! folder whose manifest exists holds every image it lists.
+//! Writing builds the whole folder beside the target and renames it into place when
+//! complete ([`build_exr_dir`]), so a folder whose manifest exists holds every image it
+//! lists, and a failed run leaves the previous folder intact; a target holding anything
+//! this tool did not write is refused.
 
 use std::path::{Component, Path, PathBuf};
 
@@ -40,7 +42,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::{
-    Btf, Direction, Error, ExrOptions, ExrPixel, Limits, PlanarImage, Result, Sampling,
+    Btf, Direction, Error, ExrOptions, ExrPixel, Limits, PlanarImage, Result, Sampling, TempFolder,
     read_exr_image, write_atomic, write_exr_image,
 };
 
@@ -215,79 +217,153 @@ pub fn write_exr_dir_with(
     if pairs.is_empty() {
         return Err(Error::Argument("an exr-dir needs at least one (light, view) pair".into()));
     }
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let manifest_path = dir.join(MANIFEST_FILE);
-    match std::fs::remove_file(&manifest_path) {
-        Ok(()) => {}
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-        Err(e) => return Err(Error::io(&manifest_path, e)),
+    build_exr_dir(dir, |dir| {
+        let exr_options = ExrOptions { pixel: options.pixel, comment: None };
+        // Images are independent files: encode and write them in parallel; report the first
+        // failure in pair order.
+        let written: Vec<Result<(ManifestEntry, Vec<String>)>> = pairs
+            .par_iter()
+            .map(|&(l, v)| {
+                let file = entry_file_name(l, v, nl, nv);
+                let image = PlanarImage::from_texture(btf, l, v);
+                let (ld, vd) =
+                    (btf.lights().direction(l).degrees(), btf.views().direction(v).degrees());
+                let comment = format!(
+                    "light {l} (theta {:.4}, phi {:.4} deg), view {v} (theta {:.4}, phi {:.4} deg)",
+                    ld[0], ld[1], vd[0], vd[1]
+                );
+                write_exr_image(
+                    &dir.join(&file),
+                    &image,
+                    &ExrOptions { comment: Some(comment), ..exr_options.clone() },
+                )?;
+                let entry = ManifestEntry {
+                    file,
+                    light: ld,
+                    view: vd,
+                    light_index: Some(l),
+                    view_index: Some(v),
+                };
+                Ok((entry, image.channels))
+            })
+            .collect();
+        let mut entries = Vec::with_capacity(pairs.len());
+        let mut channels = Vec::new();
+        for r in written {
+            let (entry, names) = r?;
+            entries.push(entry);
+            channels = names;
+        }
+        let mut parameters = options.parameters.clone();
+        let pixel = match options.pixel {
+            ExrPixel::F32 => "f32",
+            ExrPixel::F16 => "f16",
+        };
+        parameters.insert("pixel".into(), pixel.into());
+        parameters.insert("lights".into(), nl.into());
+        parameters.insert("views".into(), nv.into());
+        parameters.insert("pairs".into(), pairs.len().into());
+        parameters.insert("source_channels".into(), btf.channel_names().to_vec().into());
+        let manifest = Manifest {
+            format: EXR_DIR_FORMAT.into(),
+            format_version: EXR_DIR_VERSION,
+            width: btf.width(),
+            height: btf.height(),
+            channels,
+            light_sampling: Some(btf.lights().name().to_string()),
+            view_sampling: Some(btf.views().name().to_string()),
+            writer: Some(WriterInfo {
+                tool: options.tool.clone(),
+                version: options.version.clone(),
+                parameters,
+            }),
+            entries,
+        };
+        Ok(manifest)
+    })
+}
+
+/// Builds the exr-dir `dir` safely: `write` puts the images into a fresh temporary folder
+/// beside `dir` (the path it is given) and returns their manifest; this writes
+/// `manifest.json` there and renames the folder onto `dir` only when all is complete, so a
+/// failed or interrupted run leaves `dir` as it was (see [`TempFolder`]).
+///
+/// An existing `dir` is replaced only if it is empty or an exr-dir this tool wrote (a
+/// manifest whose writer is `btf-io` or a `btf` command, and no file or folder besides
+/// the manifest and the images it lists); anything else is refused before any work.
+///
+/// # Errors
+/// [`Error::Refused`] for a `dir` holding something else; [`Error::Io`]; the errors of
+/// `write`.
+pub fn build_exr_dir<E: From<Error>>(
+    dir: &Path,
+    write: impl FnOnce(&Path) -> std::result::Result<Manifest, E>,
+) -> std::result::Result<Manifest, E> {
+    check_replaceable(dir)?;
+    if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
     }
-    let exr_options = ExrOptions { pixel: options.pixel, comment: None };
-    // Images are independent files: encode and write them in parallel; report the first
-    // failure in pair order.
-    let written: Vec<Result<(ManifestEntry, Vec<String>)>> = pairs
-        .par_iter()
-        .map(|&(l, v)| {
-            let file = entry_file_name(l, v, nl, nv);
-            let image = PlanarImage::from_texture(btf, l, v);
-            let (ld, vd) =
-                (btf.lights().direction(l).degrees(), btf.views().direction(v).degrees());
-            let comment = format!(
-                "light {l} (theta {:.4}, phi {:.4} deg), view {v} (theta {:.4}, phi {:.4} deg)",
-                ld[0], ld[1], vd[0], vd[1]
-            );
-            write_exr_image(
-                &dir.join(&file),
-                &image,
-                &ExrOptions { comment: Some(comment), ..exr_options.clone() },
-            )?;
-            let entry = ManifestEntry {
-                file,
-                light: ld,
-                view: vd,
-                light_index: Some(l),
-                view_index: Some(v),
-            };
-            Ok((entry, image.channels))
-        })
-        .collect();
-    let mut entries = Vec::with_capacity(pairs.len());
-    let mut channels = Vec::new();
-    for r in written {
-        let (entry, names) = r?;
-        entries.push(entry);
-        channels = names;
-    }
-    let mut parameters = options.parameters.clone();
-    let pixel = match options.pixel {
-        ExrPixel::F32 => "f32",
-        ExrPixel::F16 => "f16",
-    };
-    parameters.insert("pixel".into(), pixel.into());
-    parameters.insert("lights".into(), nl.into());
-    parameters.insert("views".into(), nv.into());
-    parameters.insert("pairs".into(), pairs.len().into());
-    parameters.insert("source_channels".into(), btf.channel_names().to_vec().into());
-    let manifest = Manifest {
-        format: EXR_DIR_FORMAT.into(),
-        format_version: EXR_DIR_VERSION,
-        width: btf.width(),
-        height: btf.height(),
-        channels,
-        light_sampling: Some(btf.lights().name().to_string()),
-        view_sampling: Some(btf.views().name().to_string()),
-        writer: Some(WriterInfo {
-            tool: options.tool.clone(),
-            version: options.version.clone(),
-            parameters,
-        }),
-        entries,
-    };
+    let folder = TempFolder::new(dir)?;
+    let manifest = write(folder.path())?;
     let mut json = serde_json::to_vec_pretty(&manifest)
         .map_err(|e| Error::Argument(format!("cannot serialise the manifest: {e}")))?;
     json.push(b'\n');
-    write_atomic(&manifest_path, &json)?;
+    write_atomic(&folder.path().join(MANIFEST_FILE), &json)?;
+    // Checked again: another process may have written into the target meanwhile.
+    check_replaceable(dir)?;
+    folder.commit()?;
     Ok(manifest)
+}
+
+/// Whether an exr-dir writer may replace `dir` (see [`build_exr_dir`]).
+fn check_replaceable(dir: &Path) -> Result<()> {
+    let meta = match std::fs::symlink_metadata(dir) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(Error::io(dir, e)),
+    };
+    let refuse = |what: String| Error::Refused { path: dir.to_path_buf(), what };
+    if !meta.is_dir() {
+        return Err(refuse("exists and is not a folder; choose another output".into()));
+    }
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))? {
+        names.push(entry.map_err(|e| Error::io(dir, e))?.file_name());
+    }
+    if names.is_empty() {
+        return Ok(());
+    }
+    let not_ours = "holds files this tool did not write; remove them or choose another output";
+    if !names.iter().any(|n| n == MANIFEST_FILE) {
+        return Err(refuse(format!("{not_ours} (no {MANIFEST_FILE})")));
+    }
+    let manifest =
+        read_manifest(dir, &Limits::default()).map_err(|e| refuse(format!("{not_ours} ({e})")))?;
+    let ours = manifest
+        .writer
+        .as_ref()
+        .is_some_and(|w| w.tool == "btf-io" || w.tool == "btf" || w.tool.starts_with("btf "));
+    if !ours {
+        return Err(refuse(format!(
+            "{not_ours} (its manifest was written by {})",
+            manifest
+                .writer
+                .map_or_else(|| "an unnamed tool".to_string(), |w| format!("{:?}", w.tool))
+        )));
+    }
+    let listed: std::collections::HashSet<&str> =
+        manifest.entries.iter().map(|e| e.file.as_str()).collect();
+    for name in &names {
+        let name = name.to_string_lossy();
+        let file = dir.join(name.as_ref());
+        let plain_file = std::fs::symlink_metadata(&file).is_ok_and(|m| m.is_file());
+        if name != MANIFEST_FILE && !(plain_file && listed.contains(name.as_ref())) {
+            return Err(refuse(format!(
+                "{not_ours} ({name:?} is not listed in its {MANIFEST_FILE})"
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Byte offset of a serde_json error position (1-based line and column).
@@ -322,7 +398,9 @@ pub fn read_manifest(dir: &Path, limits: &Limits) -> Result<Manifest> {
         Err(e) => return Err(Error::io(&path, e)),
     };
     limits.check(&path.display().to_string(), meta.len() as u128, 1)?;
-    let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(&mut crate::open_input(&path)?, &mut bytes)
+        .map_err(|e| Error::io(&path, e))?;
     let manifest: Manifest = serde_json::from_slice(&bytes).map_err(|e| {
         Error::invalid(
             &path,
@@ -378,6 +456,8 @@ pub fn read_manifest(dir: &Path, limits: &Limits) -> Result<Manifest> {
 /// before any image is read. A missing image, an image of another size or without one of
 /// the manifest's channels, or a bad manifest is an [`Error::Invalid`] naming the file.
 pub fn read_exr_dir(dir: &Path, limits: &Limits) -> Result<MeasuredSet> {
+    // A folder read is an input: an output of this run must not replace it.
+    crate::note_input(dir);
     let manifest = read_manifest(dir, limits)?;
     let source = dir.join(MANIFEST_FILE);
     let (w, h, nc) = (manifest.width, manifest.height, manifest.channels.len());
@@ -628,6 +708,62 @@ mod tests {
         assert!(back.lights().same_directions(btf.lights(), 1e-12));
         assert!(back.views().same_directions(btf.views(), 1e-12));
         assert_eq!(back.lights().name(), btf.lights().name());
+    }
+
+    /// The folder a writer would replace: refused unless empty or its own exr-dir, and
+    /// never touched before the new output is complete.
+    #[test]
+    fn folder_outputs_never_destroy_what_they_did_not_write() {
+        let root = tempfile::tempdir().unwrap();
+        let btf = sample_btf();
+        let out = root.path().join("out");
+        let refused = |err: Error, needle: &str| match &err {
+            Error::Refused { path, what } => {
+                assert_eq!(path, &out, "{err}");
+                assert!(what.contains(needle), "{err}");
+                assert!(err.to_string().contains("out: refused"), "{err}");
+            }
+            other => panic!("expected Refused, got {other:?}"),
+        };
+        // An unrelated folder, with or without a manifest of its own.
+        std::fs::create_dir(&out).unwrap();
+        std::fs::write(out.join("notes.txt"), b"mine").unwrap();
+        refused(write_exr_dir(&out, &btf, None).unwrap_err(), "no manifest.json");
+        std::fs::write(out.join(MANIFEST_FILE), b"{}").unwrap();
+        refused(write_exr_dir(&out, &btf, None).unwrap_err(), "did not write");
+        assert_eq!(std::fs::read(out.join(MANIFEST_FILE)).unwrap(), b"{}", "manifest kept");
+        std::fs::remove_dir_all(&out).unwrap();
+        // A lab's measurement.
+        write_exr_dir(&out, &btf, Some(&[(0, 0)])).unwrap();
+        let mut lab = read_manifest(&out, &Limits::default()).unwrap();
+        lab.writer.as_mut().unwrap().tool = "dome-capture".into();
+        std::fs::write(out.join(MANIFEST_FILE), serde_json::to_vec(&lab).unwrap()).unwrap();
+        refused(write_exr_dir(&out, &btf, None).unwrap_err(), "\"dome-capture\"");
+        lab.writer.as_mut().unwrap().tool = "btf-io".into();
+        std::fs::write(out.join(MANIFEST_FILE), serde_json::to_vec(&lab).unwrap()).unwrap();
+        // Our own exr-dir with a stranger inside.
+        std::fs::write(out.join("extra.exr"), b"x").unwrap();
+        refused(write_exr_dir(&out, &btf, None).unwrap_err(), "\"extra.exr\" is not listed");
+        std::fs::remove_file(out.join("extra.exr")).unwrap();
+        // Our own exr-dir is replaced; a failed rewrite leaves it whole and no temporary.
+        let before = read_exr_dir(&out, &Limits::default()).unwrap();
+        let err = build_exr_dir(&out, |tmp| {
+            std::fs::write(tmp.join("l000_v000.exr"), b"half").unwrap();
+            Err::<Manifest, Error>(Error::Argument("interrupted".into()))
+        })
+        .unwrap_err();
+        assert!(matches!(err, Error::Argument(_)));
+        assert_eq!(read_exr_dir(&out, &Limits::default()).unwrap().entries.len(), 1);
+        assert_eq!(before.entries.len(), 1);
+        assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 1, "temporary left");
+        write_exr_dir(&out, &btf, None).unwrap();
+        assert_eq!(read_exr_dir_btf(&out, &Limits::default()).unwrap().data(), btf.data());
+        assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 1, "old folder left");
+        // A file where the folder should go.
+        let file = root.path().join("file");
+        std::fs::write(&file, b"x").unwrap();
+        let err = write_exr_dir(&file, &btf, None).unwrap_err();
+        assert!(matches!(&err, Error::Refused { path, .. } if path == &file), "{err}");
     }
 
     #[test]

@@ -1,7 +1,10 @@
 //! Streams of materials: the fitting code takes materials one at a time from a source, so a
 //! database never needs to sit on disk or in memory whole.
 
-use crate::{Btf, DfmfFactors, Result};
+use std::io::{Read, Seek, SeekFrom};
+use std::path::Path;
+
+use crate::{Btf, DfmfFactors, Error, Result};
 
 /// An indexed collection of materials, loaded (or generated) one at a time on demand.
 ///
@@ -32,5 +35,77 @@ pub trait MaterialSource: Send + Sync {
     fn load_factors(&self, index: usize) -> Result<Option<DfmfFactors>> {
         let _ = index;
         Ok(None)
+    }
+
+    /// What material `index` is, as plain JSON: two calls give equal values only if
+    /// `load(index)` gives the same data. A fit stores it in its checkpoints and refuses a
+    /// checkpoint whose fingerprint differs, so a rerun after an input changed never mixes
+    /// old and new materials. Sources should describe everything the data depend on
+    /// (generator version and parameters, or a file's identity and content hash, see
+    /// [`file_fingerprint`]); the default is the name and the source's type only.
+    ///
+    /// # Errors
+    /// As `load` (a file that cannot be examined).
+    fn fingerprint(&self, index: usize) -> Result<serde_json::Value> {
+        Ok(serde_json::json!({
+            "source": std::any::type_name::<Self>(),
+            "name": self.name(index),
+        }))
+    }
+}
+
+/// Bytes hashed at the start of a file and at each of [`SAMPLES`] evenly spaced offsets.
+const SAMPLE_BYTES: u64 = 64 << 10;
+/// Evenly spaced samples of a file's content beyond its header.
+const SAMPLES: u64 = 16;
+
+/// A file's identity and content, cheaply: its canonical path, size, modification time and
+/// an FNV-1a hash of its first 64 KiB and 16 evenly spaced 64 KiB samples (about 1 MiB
+/// read whatever the size). A file replaced or rewritten changes size, time or hash.
+///
+/// # Errors
+/// [`Error::Io`] if the file cannot be examined.
+pub fn file_fingerprint(path: &Path) -> Result<serde_json::Value> {
+    let io = |e| Error::io(path, e);
+    let canonical = std::fs::canonicalize(path).map_err(io)?;
+    let mut file = crate::open_input(path)?;
+    let meta = file.metadata().map_err(io)?;
+    let len = meta.len();
+    let mtime = meta
+        .modified()
+        .ok()
+        .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+        .map(|d| d.as_nanos().to_string());
+    let mut hash = Fnv1a::default();
+    let mut buf = vec![0u8; SAMPLE_BYTES as usize];
+    let starts = std::iter::once(0).chain((1..=SAMPLES).map(|i| i * len / (SAMPLES + 1)));
+    for start in starts {
+        file.seek(SeekFrom::Start(start)).map_err(io)?;
+        let n = (&mut file).take(SAMPLE_BYTES).read(&mut buf).map_err(io)?;
+        hash.write(&start.to_le_bytes());
+        hash.write(&buf[..n]);
+    }
+    Ok(serde_json::json!({
+        "path": canonical.display().to_string(),
+        "size": len,
+        "mtime_ns": mtime,
+        "sample_hash": format!("{:016x}", hash.0),
+    }))
+}
+
+/// 64-bit FNV-1a: stable across Rust versions and platforms, unlike `DefaultHasher`.
+struct Fnv1a(u64);
+
+impl Default for Fnv1a {
+    fn default() -> Self {
+        Fnv1a(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv1a {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
     }
 }

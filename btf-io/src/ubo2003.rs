@@ -122,7 +122,7 @@ fn zip_error(path: &Path, e: zip::result::ZipError) -> Error {
 }
 
 fn open(path: &Path) -> Result<zip::ZipArchive<BufReader<File>>> {
-    let file = File::open(path).map_err(|e| Error::io(path, e))?;
+    let file = crate::open_input(path)?;
     zip::ZipArchive::new(BufReader::new(file)).map_err(|e| zip_error(path, e))
 }
 
@@ -328,8 +328,9 @@ fn read_member(
 ) -> Result<Vec<u8>> {
     let mut file = archive.by_index(m.index).map_err(|e| zip_error(path, e))?;
     let size = file.size();
-    let cap = limits.check(&format!("{} member {:?}", path.display(), m.name), size as u128, 1)?;
-    let mut bytes = Vec::with_capacity(cap);
+    // The size comes from the archive's directory: checked, reserved fallibly.
+    let mut bytes = limits
+        .try_with_capacity::<u8>(&format!("{} member {:?}", path.display(), m.name), size.into())?;
     // Never trust the declared size beyond the limit: read at most one byte more than it.
     (&mut file).take(size + 1).read_to_end(&mut bytes).map_err(|e| {
         Error::invalid(path, m.offset, format!("member {:?} cannot be decompressed: {e}", m.name))
@@ -577,6 +578,49 @@ mod tests {
         }
         zip.finish().unwrap();
         path
+    }
+
+    /// A tiny archive whose directory declares members of about 4 GiB each (the largest a
+    /// zip without zip64 can say): refused against the limit before anything is reserved,
+    /// naming the file and the member.
+    #[test]
+    fn declared_member_sizes_are_checked_before_allocation() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = archive(
+            dir.path(),
+            "bomb.zip",
+            &members(|l, v| (name(LIGHTS[l], VIEWS[v], "jpg"), jpeg(l, v))),
+        );
+        let mut bytes = std::fs::read(&path).unwrap();
+        let declared = 0xFFFF_0000u32;
+        // Uncompressed size: +22 in a local header (PK 3 4), +24 in a central one (PK 1 2).
+        for (sig, at) in [(b"PK\x03\x04", 22), (b"PK\x01\x02", 24)] {
+            let starts: Vec<usize> =
+                bytes.windows(4).enumerate().filter(|(_, w)| w == sig).map(|(i, _)| i).collect();
+            for i in starts {
+                bytes[i + at..i + at + 4].copy_from_slice(&declared.to_le_bytes());
+            }
+        }
+        std::fs::write(&path, &bytes).unwrap();
+        assert!(bytes.len() < 64 << 10);
+        let options =
+            Ubo2003Options { limits: Limits { max_bytes: 1 << 30 }, ..Default::default() };
+        for err in [
+            read_ubo2003(&path, &options).unwrap_err(),
+            inspect_ubo2003(&path, &options.limits).unwrap_err(),
+        ] {
+            match &err {
+                Error::TooLarge { context, needed, limit } => {
+                    assert_eq!((*needed, *limit), (u64::from(declared), 1 << 30));
+                    assert!(
+                        context.contains("bomb.zip member") && context.contains(".jpg"),
+                        "{err}"
+                    );
+                }
+                other => panic!("expected TooLarge, got {other:?}"),
+            }
+            assert!(err.to_string().contains("--crop"), "{err}");
+        }
     }
 
     /// All pairs, views outer, in a scrambled order (the reader must not rely on order).

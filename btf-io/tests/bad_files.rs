@@ -447,3 +447,61 @@ proptest! {
         let _ = read_bytes(&bytes, &small);
     }
 }
+
+/// A small, valid DFMF whose factors decode to far more than the memory limit: one clear
+/// `TooLarge` naming the file and suggesting a crop or fewer components, never an abort.
+#[test]
+fn decompression_bomb_dfmf_is_refused_before_allocation() {
+    let (l, v) = samplings();
+    let n = l.len() * v.len();
+    let (w, h) = (256, 256);
+    let planes = (0..3)
+        .map(|c| ChannelFactors {
+            s: Array1::from_elem(1, 1.0),
+            u: Array2::from_shape_fn((n, 1), |(p, _)| 0.1 + ((p + c) % 3) as f32 * 0.01),
+            sxv: Array2::from_shape_fn((w * h, 1), |(t, _)| -2.0 + (t % 5) as f32 * 0.1),
+        })
+        .collect();
+    let f = DfmfFactors {
+        width: w,
+        height: h,
+        channels: Btf::rgb_names(),
+        lights: l,
+        views: v,
+        metadata: Metadata::default(),
+        color_model: ColorModel::YlogUdivYVdivY,
+        planes,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bomb.btf");
+    write_dfmf_factors(&path, &f).unwrap();
+    let file_len = std::fs::metadata(&path).unwrap().len();
+    let decoded = (w * h * 3 * n * 4) as u64;
+    assert!(decoded > 30 * file_len, "{decoded} from {file_len}");
+    let limits = Limits { max_bytes: decoded / 4 };
+    let err = btf_io::read(&path, &ReadOptions { limits, ..Default::default() }).unwrap_err();
+    match &err {
+        btf_io::Error::TooLarge { needed, limit, .. } => {
+            assert_eq!((*needed, *limit), (decoded, decoded / 4));
+        }
+        other => panic!("expected TooLarge, got {other:?}"),
+    }
+    let msg = err.to_string();
+    assert!(
+        msg.contains("bomb.btf") && msg.contains("--crop") && msg.contains("--components"),
+        "{msg}"
+    );
+    // A crop that fits is read.
+    let crop = Some(btf_io::Crop { x: 0, y: 0, width: 16, height: 16 });
+    btf_io::read(&path, &ReadOptions { limits, crop, ..Default::default() }).unwrap();
+}
+
+/// A fallible reservation the system refuses is an error, not an abort.
+#[test]
+fn refused_allocations_are_errors() {
+    let err = Limits::unlimited().try_with_capacity::<f32>("a huge buffer", 1 << 61).unwrap_err();
+    assert!(
+        matches!(&err, btf_io::Error::TooLarge { context, .. } if context.contains("the system refused")),
+        "{err}"
+    );
+}

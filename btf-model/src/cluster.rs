@@ -170,10 +170,14 @@ pub struct Checkpoint {
     pub space: EigenSpace,
     /// `[min, max]` of the channel's data, if recorded.
     pub value_range: Option<[f32; 2]>,
+    /// What the material was: [`MaterialSource::fingerprint`] when it was fitted.
+    pub input: serde_json::Value,
 }
 
 /// `format` value of checkpoint files.
 pub const CHECKPOINT_FORMAT: &str = "sparse-btf-checkpoint";
+/// `format_version` of checkpoint files: 2 records the input's fingerprint.
+const CHECKPOINT_VERSION: &str = "2";
 
 impl Checkpoint {
     /// `0003-gravel04.log_y.safetensors`.
@@ -194,9 +198,10 @@ impl Checkpoint {
         if let Some(mean) = &self.space.mean {
             tensors.push(("mean".to_string(), Tensor::Vector(mean.view())));
         }
-        let mut meta = std::collections::HashMap::from([
+        let mut meta = std::collections::BTreeMap::from([
             ("format".to_string(), CHECKPOINT_FORMAT.to_string()),
-            ("format_version".to_string(), "1".to_string()),
+            ("format_version".to_string(), CHECKPOINT_VERSION.to_string()),
+            ("input".to_string(), self.input.to_string()),
             ("index".to_string(), self.index.to_string()),
             ("total".to_string(), self.total.to_string()),
             ("material".to_string(), self.material.clone()),
@@ -257,8 +262,17 @@ impl Checkpoint {
                 .map(String::as_str)
                 .ok_or_else(|| file_error(path, format!("metadata key `{key}` is missing")))
         };
-        if get("format")? != CHECKPOINT_FORMAT || get("format_version")? != "1" {
-            return Err(file_error(path, "not a sparse-btf checkpoint (format version 1)".into()));
+        if get("format")? != CHECKPOINT_FORMAT {
+            return Err(file_error(path, "not a sparse-btf checkpoint".into()));
+        }
+        if get("format_version")? != CHECKPOINT_VERSION {
+            return Err(file_error(
+                path,
+                format!(
+                    "checkpoint format version {}, this tool reads {CHECKPOINT_VERSION} (which records the input's fingerprint); delete it or use another checkpoint folder",
+                    get("format_version")?
+                ),
+            ));
         }
         let num = |key: &str| -> Result<u64> {
             get(key)?.parse().map_err(|e| file_error(path, format!("metadata `{key}`: {e}")))
@@ -305,6 +319,7 @@ impl Checkpoint {
                 mean: None,
             },
             value_range,
+            input: json("input")?,
         };
         Ok((head, file))
     }
@@ -356,6 +371,12 @@ fn fit_material_inner(
     if let Some(dir) = &params.checkpoint_dir {
         std::fs::create_dir_all(dir).map_err(|e| Error::Io(btf_io::Error::io(dir, e)))?;
     }
+    // What the material is now; a checkpoint of anything else must not be reused.
+    let input = if params.checkpoint_dir.is_some() {
+        source.fingerprint(index)?
+    } else {
+        serde_json::Value::Null
+    };
     // Existing checkpoints first.
     let mut done: [Option<Checkpoint>; 3] = [None, None, None];
     if let Some(dir) = &params.checkpoint_dir {
@@ -374,6 +395,15 @@ fn fit_material_inner(
                             ck.index,
                             ck.total,
                             ck.params.fingerprint(c)
+                        ),
+                    ));
+                }
+                if ck.input != input {
+                    return Err(file_error(
+                        &path,
+                        format!(
+                            "checkpoint of another input: it was fitted on {}, material {index} is now {input}; delete it or use another checkpoint folder",
+                            ck.input
                         ),
                     ));
                 }
@@ -476,6 +506,7 @@ fn fit_material_inner(
                 params: params.clone(),
                 space,
                 value_range: Some(range),
+                input: input.clone(),
             };
             ck.save(dir)?;
             spaces.push(ck.space);
@@ -746,10 +777,8 @@ fn assemble(
 /// [`Error::Mismatch`] if no checkpoints are found, some materials or channels are
 /// missing, or the checkpoints disagree in parameters or samplings; as [`Checkpoint::load`].
 pub fn merge_checkpoints(dir: &Path, keep: Option<usize>) -> Result<ClusterModel> {
-    let entries = std::fs::read_dir(dir).map_err(|e| Error::Io(btf_io::Error::io(dir, e)))?;
     let mut heads = Vec::new();
-    for entry in entries {
-        let path = entry.map_err(|e| Error::Io(btf_io::Error::io(dir, e)))?.path();
+    for path in btf_io::list_files(dir)? {
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
         if is_checkpoint_name(name) {
             heads.push((Checkpoint::load_header(&path)?, path));

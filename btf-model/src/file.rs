@@ -8,7 +8,7 @@
 //!   `mean` is `true`;
 //! - `__metadata__`: string values, JSON inside (see [`ModelInfo`] and [`keys`]).
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
 use btf_color::ModelChannel;
@@ -211,6 +211,13 @@ impl ModelInfo {
             None => None,
             Some(_) => Some(parse_value_range(path, &json(keys::VALUE_RANGE)?)?),
         };
+        let color_model: u32 = parse(path, keys::COLOR_MODEL, get(keys::COLOR_MODEL)?)?;
+        if color_model != 11 {
+            return Err(file_error(
+                path,
+                format!("colour model {color_model}; models are fitted in colour model 11"),
+            ));
+        }
         Ok(ModelInfo {
             kind,
             components,
@@ -218,7 +225,7 @@ impl ModelInfo {
             views,
             materials,
             samples: parse(path, keys::SAMPLES, get(keys::SAMPLES)?)?,
-            color_model: parse(path, keys::COLOR_MODEL, get(keys::COLOR_MODEL)?)?,
+            color_model,
             mean: parse(path, keys::MEAN, get(keys::MEAN)?)?,
             tool_version: get(keys::TOOL_VERSION)?.to_string(),
             fit: json(keys::FIT)?,
@@ -226,13 +233,13 @@ impl ModelInfo {
         })
     }
 
-    fn to_metadata(&self) -> HashMap<String, String> {
+    fn to_metadata(&self) -> BTreeMap<String, String> {
         let comp: serde_json::Map<String, serde_json::Value> = ModelChannel::ALL
             .iter()
             .zip(&self.components)
             .map(|(c, &k)| (c.name().to_string(), k.into()))
             .collect();
-        let mut meta = HashMap::from([
+        let mut meta = BTreeMap::from([
             (keys::FORMAT.into(), MODEL_FORMAT.into()),
             (keys::FORMAT_VERSION.into(), FORMAT_VERSION.to_string()),
             (
@@ -289,6 +296,79 @@ fn parse_value_range(path: &Path, value: &serde_json::Value) -> Result<[[f32; 2]
         }
     }
     Ok(out)
+}
+
+/// Random probes of the orthonormality check.
+const ORTHONORMALITY_PROBES: usize = 2;
+
+/// Tolerance of `‖UᵀU g − g‖ / ‖g‖` for a basis of `k` columns: storage in f32 rounds each
+/// entry by at most `ε/2` relative, so `|(UᵀU − I)ᵢⱼ| ≤ ε` and `‖UᵀU − I‖₂ ≤ k·ε` for a
+/// basis orthonormal before rounding; a factor 16 covers the f32 products of merging.
+pub fn orthonormality_tolerance(k: usize) -> f64 {
+    16.0 * k.max(1) as f64 * f64::from(f32::EPSILON)
+}
+
+/// What loading promises about a channel: finite values, singular values finite,
+/// non-negative and descending, and orthonormal columns within
+/// [`orthonormality_tolerance`] (checked on random vectors, `O(n'·k)` per probe).
+fn validate(path: &Path, model: &ChannelModel) -> Result<()> {
+    let name = model.channel().name();
+    let bad = |what: String| Err(file_error(path, format!("channel {name}: {what}")));
+    if let Some(((r, c), v)) = model.basis().indexed_iter().find(|(_, v)| !v.is_finite()) {
+        return bad(format!("basis value {v} at row {r}, column {c} is not finite"));
+    }
+    if let Some(mean) = model.mean()
+        && let Some((i, v)) = mean.iter().enumerate().find(|(_, v)| !v.is_finite())
+    {
+        return bad(format!("mean value {v} at row {i} is not finite"));
+    }
+    let sv = model.singular_values();
+    for (i, &s) in sv.iter().enumerate() {
+        if !s.is_finite() || s < 0.0 {
+            return bad(format!("singular value {i} is {s}; they must be finite and >= 0"));
+        }
+        if i > 0 && s > sv[i - 1] {
+            return bad(format!(
+                "singular values not descending: σ{} = {} < σ{i} = {s}",
+                i - 1,
+                sv[i - 1]
+            ));
+        }
+    }
+    let u = model.basis();
+    let k = u.ncols();
+    let tol = orthonormality_tolerance(k);
+    // A fixed SplitMix64 stream: the check is reproducible, yet no basis is built to pass it.
+    let mut state = 0x5eed_u64;
+    let mut next = || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for _ in 0..ORTHONORMALITY_PROBES.min(k) {
+        let g: Vec<f64> = (0..k).map(|_| next()).collect();
+        let mut h = vec![0.0f64; u.nrows()];
+        for (col, &gj) in u.columns().into_iter().zip(&g) {
+            for (hi, &x) in h.iter_mut().zip(col) {
+                *hi += gj * f64::from(x);
+            }
+        }
+        let (mut err, mut norm) = (0.0f64, 0.0f64);
+        for (col, &gj) in u.columns().into_iter().zip(&g) {
+            let dot: f64 = col.iter().zip(&h).map(|(&x, &hi)| f64::from(x) * hi).sum();
+            err += (dot - gj) * (dot - gj);
+            norm += gj * gj;
+        }
+        let rel = (err / norm).sqrt();
+        if rel.is_nan() || rel > tol {
+            return bad(format!(
+                "basis not orthonormal: ‖UᵀU g − g‖/‖g‖ = {rel:.3e} for a random g, tolerance {tol:.3e} (16·k·ε_f32, k = {k})"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The union of per-channel ranges; `None` if any is unknown.
@@ -451,6 +531,7 @@ impl ClusterModel {
             if info.mean {
                 model = model.with_mean(file.read_vector(&format!("{}.mean", c.name()), rows)?)?;
             }
+            validate(path, &model)?;
             channels.push(model);
         }
         let channels: [ChannelModel; 3] = channels.try_into().expect("three channels");
@@ -571,6 +652,62 @@ mod tests {
             ]
         );
         assert_eq!(st.tensor("u_over_y.basis").unwrap().shape(), &[16, 3]);
+    }
+
+    /// Damaged numbers are refused on load with an error naming the file and channel.
+    #[test]
+    fn models_with_bad_numbers_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bad.safetensors");
+        type Edit = dyn Fn(&mut Array2<f32>, &mut Array1<f32>);
+        let edits: [(&str, &Edit); 7] = [
+            ("basis value inf at row 1, column 0", &|u, _| u[[1, 0]] = f32::INFINITY),
+            ("basis value NaN", &|u, _| u[[3, 1]] = f32::NAN),
+            ("singular value 1 is -1", &|_, s| s[1] = -1.0),
+            ("singular value 0 is inf", &|_, s| s[0] = f32::INFINITY),
+            ("not descending", &|_, s| s[1] = 5.0),
+            ("not orthonormal", &|u, _| u.column_mut(1).mapv_inplace(|x| 2.0 * x)),
+            ("not orthonormal", &|u, _| u[[5, 0]] = 0.25),
+        ];
+        for (needle, edit) in edits {
+            let model = tiny();
+            let mut tensors = Vec::new();
+            let mut owned = Vec::new();
+            for m in &model.channels {
+                let (mut u, mut s) = (m.basis().to_owned(), m.singular_values().to_owned());
+                if m.channel() == ModelChannel::UOverY {
+                    edit(&mut u, &mut s);
+                }
+                owned.push((m.channel().name(), u, s));
+            }
+            for (name, u, s) in &owned {
+                tensors.push((format!("{name}.basis"), Tensor::Matrix(u.view())));
+                tensors.push((format!("{name}.singular_values"), Tensor::Vector(s.view())));
+            }
+            crate::tensors::write(&path, tensors, model.info.to_metadata()).unwrap();
+            match ClusterModel::load(&path).unwrap_err() {
+                Error::File { path: p, what } => {
+                    assert_eq!(p, path);
+                    assert!(
+                        what.starts_with("channel u_over_y: ") && what.contains(needle),
+                        "{what}"
+                    );
+                }
+                other => panic!("{needle}: expected Error::File, got {other:?}"),
+            }
+        }
+        // An f64-orthonormal basis rounded to f32 passes the stated tolerance.
+        let s = Sampling::regular_hemisphere(1, 3);
+        let a =
+            Array2::from_shape_fn((16, 12).f(), |(i, j)| ((i * 7 + j * j * 3) % 11) as f64 - 5.0);
+        let q = btf_linalg::orthonormalize(a.view()).mapv(|x| x as f32);
+        let sv = Array1::from_iter((0..12).map(|i| (12 - i) as f32));
+        let m =
+            ChannelModel::new(ModelKind::Abrdf, ModelChannel::LogY, s.clone(), s, q, sv).unwrap();
+        validate(&path, &m).unwrap();
+        tampered(&path, &[(keys::COLOR_MODEL, "12")]);
+        let err = ClusterModel::load(&path).unwrap_err().to_string();
+        assert!(err.contains("bad.safetensors") && err.contains("colour model 12"), "{err}");
     }
 
     #[test]

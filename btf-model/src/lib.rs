@@ -37,7 +37,10 @@ pub use cluster::{
     CHECKPOINT_FORMAT, Checkpoint, ClusterFitParams, FitOutcome, MaterialFit, fit_cluster,
     fit_material, merge_checkpoints,
 };
-pub use file::{ClusterModel, FORMAT_VERSION, MODEL_FORMAT, ModelInfo, keys, tool_version};
+pub use file::{
+    ClusterModel, FORMAT_VERSION, MODEL_FORMAT, ModelInfo, keys, orthonormality_tolerance,
+    tool_version,
+};
 
 pub use data::{PatchGrid, abrdf_matrix, abtf_matrix, abtf_matrix_into, patch_positions};
 pub use eigen::{

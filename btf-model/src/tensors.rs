@@ -9,7 +9,7 @@
 //! tensor bytes are streamed (matrices are column-major in memory, so they are transposed
 //! block by block on the way), so a multi-GB model is never held twice.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
@@ -45,10 +45,13 @@ const MAX_HEADER: u64 = 100 << 20;
 const ROW_BLOCK: usize = 64;
 
 /// Writes `tensors` (sorted by name in the file) and `metadata` to `path` atomically.
+///
+/// The header's keys are written in sorted order (metadata keys too), so the same tensors
+/// and metadata always give the same bytes.
 pub(crate) fn write(
     path: &Path,
     tensors: Vec<(String, Tensor<'_>)>,
-    metadata: HashMap<String, String>,
+    metadata: BTreeMap<String, String>,
 ) -> Result<()> {
     let mut tensors = tensors;
     tensors.sort_by(|a, b| a.0.cmp(&b.0));
@@ -63,10 +66,18 @@ pub(crate) fn write(
         ));
         offset += bytes;
     }
-    let header = Metadata::new(Some(metadata), infos)
+    // The crate's own type checks the header; its serialisation iterates a HashMap, so the
+    // bytes are made here from ordered maps.
+    Metadata::new(Some(metadata.clone().into_iter().collect()), infos.clone())
         .map_err(|e| file_error(path, format!("safetensors header: {e}")))?;
-    let mut header = serde_json::to_vec(&header)
-        .map_err(|e| file_error(path, format!("safetensors header: {e}")))?;
+    let header_error = |e: serde_json::Error| file_error(path, format!("safetensors header: {e}"));
+    let mut ordered = BTreeMap::new();
+    ordered
+        .insert("__metadata__".to_string(), serde_json::to_value(&metadata).map_err(header_error)?);
+    for (name, info) in infos {
+        ordered.insert(name, serde_json::to_value(&info).map_err(header_error)?);
+    }
+    let mut header = serde_json::to_vec(&ordered).map_err(header_error)?;
     header.resize(header.len().next_multiple_of(8), b' ');
     btf_io::write_atomic_with(path, |w| {
         w.write_all(&(header.len() as u64).to_le_bytes())?;
@@ -116,7 +127,7 @@ impl TensorFile {
     /// shapes, the file exactly as long as the header says).
     pub(crate) fn open(path: &Path) -> Result<Self> {
         let io = |e| Error::Io(btf_io::Error::io(path, e));
-        let file = File::open(path).map_err(io)?;
+        let file = btf_io::open_input(path)?;
         let file_len = file.metadata().map_err(io)?.len();
         let mut reader = BufReader::with_capacity(1 << 20, file);
         let mut len = [0u8; 8];
@@ -259,7 +270,7 @@ mod tests {
         let mut cm = Array2::<f32>::zeros((2, 3).f());
         cm.assign(&m);
         let v = array![7.0f32, 8.0];
-        let meta = HashMap::from([("k".to_string(), "{\"a\":1}".to_string())]);
+        let meta = BTreeMap::from([("k".to_string(), "{\"a\":1}".to_string())]);
         write(
             &path,
             vec![
@@ -299,12 +310,35 @@ mod tests {
         assert_eq!(f.metadata()["k"], "{\"a\":1}");
     }
 
+    /// The same tensors and metadata give the same bytes: header keys are sorted (a
+    /// HashMap's iteration order differs between two maps of one process).
+    #[test]
+    fn equal_inputs_give_equal_bytes() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = Array2::from_shape_fn((3, 2).f(), |(i, j)| (i + 10 * j) as f32);
+        let meta: BTreeMap<String, String> =
+            (0..32).map(|i| (format!("key{i:02}"), format!("value {i}"))).collect();
+        let bytes: Vec<Vec<u8>> = (0..2)
+            .map(|i| {
+                let path = dir.path().join(format!("{i}.safetensors"));
+                write(&path, vec![("m".into(), Tensor::Matrix(m.view()))], meta.clone()).unwrap();
+                std::fs::read(&path).unwrap()
+            })
+            .collect();
+        assert_eq!(bytes[0], bytes[1]);
+        let n = u64::from_le_bytes(bytes[0][..8].try_into().unwrap()) as usize;
+        let header = std::str::from_utf8(&bytes[0][8..8 + n]).unwrap();
+        let positions: Vec<usize> =
+            meta.keys().map(|k| header.find(&format!("\"{k}\"")).unwrap()).collect();
+        assert!(positions.windows(2).all(|w| w[0] < w[1]), "metadata keys sorted: {header}");
+    }
+
     #[test]
     fn large_matrix_crosses_row_blocks() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("big.safetensors");
         let m = Array2::from_shape_fn((ROW_BLOCK * 2 + 5, 7).f(), |(i, j)| (i * 7 + j) as f32);
-        write(&path, vec![("m".into(), Tensor::Matrix(m.view()))], HashMap::new()).unwrap();
+        write(&path, vec![("m".into(), Tensor::Matrix(m.view()))], BTreeMap::new()).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
         let data: Vec<f32> = bytes[8 + n..]

@@ -4,9 +4,8 @@
 use std::path::Path;
 
 use btf_io::{
-    Btf, Direction, EXR_DIR_FORMAT, EXR_DIR_VERSION, ExrDirOptions, ExrOptions, Limits,
-    MANIFEST_FILE, Manifest, ManifestEntry, MeasuredImage, MeasuredSet, PlanarImage, Sampling,
-    WriterInfo,
+    Btf, Direction, EXR_DIR_FORMAT, EXR_DIR_VERSION, ExrDirOptions, ExrOptions, Limits, Manifest,
+    ManifestEntry, MeasuredImage, MeasuredSet, PlanarImage, Sampling, WriterInfo,
 };
 use ndarray::{Array2, Array3, ArrayView2, ShapeBuilder};
 use rand::SeedableRng;
@@ -218,25 +217,22 @@ impl Measurement {
     /// Writes the measured textures as an exr-dir: one linear EXR per measured pair
     /// (`l{light}_v{view}.exr`) and `manifest.json` with each image's directions and
     /// indices; `options.parameters` are recorded in the manifest (e.g. the noise).
-    /// The manifest is removed first and written last, so a folder with a manifest is
-    /// complete.
+    /// Built beside `dir` and renamed into place when complete ([`btf_io::build_exr_dir`]),
+    /// which also refuses a `dir` holding files this tool did not write.
     ///
     /// # Errors
     /// [`Error::Mismatch`] for a colour-model-11 measurement (images are linear);
-    /// [`Error::Io`] if writing fails.
+    /// [`Error::Io`] if writing fails or `dir` is refused.
     pub fn write_exr_dir(&self, dir: &Path, options: &ExrDirOptions) -> Result<Manifest> {
         if self.is_model11() {
             return Err(Error::Mismatch(
                 "an exr-dir holds linear images; decode colour model 11 first".into(),
             ));
         }
-        std::fs::create_dir_all(dir).map_err(|e| btf_io::Error::io(dir, e))?;
-        let manifest_path = dir.join(MANIFEST_FILE);
-        match std::fs::remove_file(&manifest_path) {
-            Ok(()) => {}
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => return Err(btf_io::Error::io(&manifest_path, e).into()),
-        }
+        btf_io::build_exr_dir(dir, |dir| self.write_exr_images(dir, options))
+    }
+
+    fn write_exr_images(&self, dir: &Path, options: &ExrDirOptions) -> Result<Manifest> {
         let (nc, ns, w, h) = (self.channels.len(), self.pairs.len(), self.width, self.height);
         let digits = |n: usize| n.saturating_sub(1).to_string().len().max(3);
         let (dl, dv) = (digits(self.lights.len()), digits(self.views.len()));
@@ -281,10 +277,6 @@ impl Measurement {
             }),
             entries,
         };
-        let mut json = serde_json::to_vec_pretty(&manifest)
-            .map_err(|e| Error::Mismatch(format!("cannot serialise the manifest: {e}")))?;
-        json.push(b'\n');
-        btf_io::write_atomic(&manifest_path, &json)?;
         Ok(manifest)
     }
 

@@ -101,7 +101,7 @@ fn raw_mode_reproduces_the_unguarded_solution() {
     // The case does what it is for: unguarded, the amplified solution leaves any range a
     // material of log Y in [-3, 0] would have.
     let log_y = rec.abrdf(0, 0, 0);
-    assert!(log_y.iter().any(|&v| v > 3.0 || v < -6.0), "{log_y:?}");
+    assert!(log_y.iter().any(|v| !(-6.0..=3.0).contains(v)), "{log_y:?}");
 }
 
 #[test]
@@ -128,8 +128,7 @@ fn the_guard_keeps_the_ill_conditioned_solution_in_range() {
     let (rec, report) = reconstruct_model11(&refs, &meas, &params, &NoProgress).unwrap();
     assert_eq!(report.guard.mode, "training");
     assert_eq!(report.guard.bounds, Some(bounds));
-    for c in 0..3 {
-        let [lo, hi] = bounds[c];
+    for (c, &[lo, hi]) in bounds.iter().enumerate() {
         let mut changed = 0;
         for (r, (&g, &w)) in rec.abrdf(c, 0, 0).iter().zip(raw.abrdf(c, 0, 0)).enumerate() {
             assert!(g >= lo && g <= hi, "channel {c} row {r}: {g} outside [{lo}, {hi}]");

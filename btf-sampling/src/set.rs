@@ -300,7 +300,9 @@ impl SampleSetFile {
     /// # Errors
     /// [`Error::Io`] if it cannot be read, else as [`SampleSetFile::from_json`].
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| btf_io::Error::io(path, e))?;
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut btf_io::open_input(path)?, &mut text)
+            .map_err(|e| btf_io::Error::io(path, e))?;
         Self::from_json(&text, path)
     }
 

@@ -89,6 +89,30 @@ impl MaterialSource for ClassSource {
         self.spec(index).name()
     }
 
+    /// Class, member, size, seed, both samplings (name, count and a hash of the
+    /// directions), the rendering options and the generator's version.
+    fn fingerprint(&self, index: usize) -> btf_io::Result<serde_json::Value> {
+        let spec = self.spec(index);
+        let sampling = |s: &Sampling| {
+            let text = serde_json::to_string(s).expect("plain data serialise");
+            serde_json::json!({
+                "name": s.name(),
+                "directions": s.len(),
+                "hash": format!("{:016x}", crate::noise::hash_str(0, &text)),
+            })
+        };
+        Ok(serde_json::json!({
+            "generator": concat!("btf-synth ", env!("CARGO_PKG_VERSION")),
+            "class": spec.class.id(),
+            "index": spec.index,
+            "size": spec.size,
+            "seed": spec.seed,
+            "lights": sampling(&self.lights),
+            "views": sampling(&self.views),
+            "options": format!("{:?}", self.options),
+        }))
+    }
+
     fn load(&self, index: usize) -> btf_io::Result<Btf> {
         let spec = self.spec(index);
         log::info!("generating {}", spec.name());
@@ -98,5 +122,34 @@ impl MaterialSource for ClassSource {
                 other => btf_io::Error::Argument(format!("{}: {other}", spec.name())),
             },
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Everything a generated material depends on is in its fingerprint.
+    #[test]
+    fn fingerprints_follow_what_the_material_depends_on() {
+        let hemi = Sampling::by_name("hemi1x4").unwrap();
+        let base = ClassSource::training(Class::Gravel, 8, hemi.clone(), hemi.clone());
+        let fp = |s: &ClassSource, i: usize| s.fingerprint(i).unwrap();
+        assert_eq!(fp(&base, 2), fp(&base.clone(), 2));
+        let mut options = base.options;
+        options.shadows = !options.shadows;
+        let other_dome = Sampling::by_name("hemi2x6").unwrap();
+        for changed in [
+            ClassSource::training(Class::Gravel, 9, hemi.clone(), hemi.clone()),
+            base.clone().with_seed(1),
+            ClassSource::training(Class::Cloth, 8, hemi.clone(), hemi.clone()),
+            ClassSource::training(Class::Gravel, 8, other_dome.clone(), hemi.clone()),
+            ClassSource::training(Class::Gravel, 8, hemi.clone(), other_dome),
+            ClassSource { options, ..base.clone() },
+        ] {
+            assert_ne!(fp(&base, 2), fp(&changed, 2), "{changed:?}");
+        }
+        assert_ne!(fp(&base, 2), fp(&base, 3));
+        assert_eq!(fp(&base, 2)["generator"], concat!("btf-synth ", env!("CARGO_PKG_VERSION")));
     }
 }

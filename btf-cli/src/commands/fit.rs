@@ -127,12 +127,9 @@ fn input_files(from: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
     if let [dir] = from
         && dir.is_dir()
     {
-        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-            .with_context(|| format!("reading {}", dir.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.is_file() && btf_io::detect(p).is_ok())
-            .collect();
-        files.sort();
+        // Temporaries of interrupted writes carry valid signatures: list_files skips them.
+        let mut files = btf_io::list_files(dir)?;
+        files.retain(|p| btf_io::detect(p).is_ok());
         if files.is_empty() {
             bail!("{} holds no BTF files", dir.display());
         }

@@ -192,6 +192,46 @@ fn interrupted_fit_resumes_from_its_checkpoints() {
     assert!(err.contains("other parameters"), "{err}");
 }
 
+/// A checkpoint records what its material was: a rerun after an input file was replaced
+/// (same name, other content) refuses it instead of mixing old and new materials.
+#[test]
+fn checkpoints_of_another_input_are_refused() {
+    let toy = Toy::new(3, 6);
+    let dir = tempfile::tempdir().unwrap();
+    let files: Vec<std::path::PathBuf> = (0..2)
+        .map(|i| {
+            let path = dir.path().join(format!("m{i}.bdi"));
+            let options = btf_io::WriteOptions { format: btf_io::Format::Bdi, components: None };
+            btf_io::write(&path, &toy.load(i).unwrap(), &options).unwrap();
+            path
+        })
+        .collect();
+    let source = btf_io::FileSource::new(files.clone(), btf_io::ReadOptions::default());
+    let ck = dir.path().join("ck");
+    let params =
+        ClusterFitParams { checkpoint_dir: Some(ck.clone()), ..small_params(ModelKind::Abrdf) };
+    let stop = StopAfter { units: AtomicU64::new(0), limit: 3 };
+    assert_eq!(
+        fit_cluster(&source, &params, &stop).unwrap(),
+        FitOutcome::Stopped { completed: 1, total: 2 }
+    );
+    // The same files resume; one replaced is refused, naming the checkpoint and both inputs.
+    done(fit_cluster(&source, &params, &NoProgress).unwrap());
+    let options = btf_io::WriteOptions { format: btf_io::Format::Bdi, components: None };
+    btf_io::write(&files[0], &toy.load(2).unwrap(), &options).unwrap();
+    let err = fit_cluster(&source, &params, &NoProgress).unwrap_err();
+    let msg = err.to_string();
+    match &err {
+        btf_model::Error::File { path, what } => {
+            assert_eq!(path, &ck.join(Checkpoint::file_name(0, "m0", ModelChannel::LogY)));
+            assert!(what.contains("checkpoint of another input"), "{msg}");
+            assert_eq!(what.matches("m0.bdi").count(), 2, "both fingerprints named: {msg}");
+        }
+        other => panic!("expected Error::File, got {other:?}"),
+    }
+    assert!(msg.contains("0000-m0.log_y.safetensors"), "{msg}");
+}
+
 /// Nothing truncated (per-material k ≥ its rank, keep ≥ the total): the cluster model is
 /// the exact SVD of all training matrices side by side — checks data assembly, seeds,
 /// colour transform and merge end to end.

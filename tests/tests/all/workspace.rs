@@ -186,7 +186,7 @@ fn default_outputs_are_ignored_by_git() {
         ".venv-interop/bin/python",
         ".venv-py/bin/python",
         ".venv-sklearn/bin/python",
-        "model.safetensors.partial-4242",
+        ".model.safetensors.btf-tmp-0123456789abcdef",
         "fuzz/target/x",
         "fuzz/artifacts/header/crash-0",
     ];
