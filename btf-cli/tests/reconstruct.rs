@@ -196,4 +196,38 @@ fn measure_reconstruct_eval() {
     ]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && stderr.contains("was not measured"), "{stderr}");
+
+    // A sample set whose stored directions contradict the sampling (chosen on another dome
+    // with the same number of directions): refused by every command that reads one.
+    let mut set: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&samples).unwrap()).unwrap();
+    let theta = set["directions"][2]["view"][0].as_f64().unwrap();
+    set["directions"][2]["view"][0] = (theta + 5.0).into();
+    let bad = p(d, "other-dome.json");
+    std::fs::write(&bad, serde_json::to_string(&set).unwrap()).unwrap();
+    let meas2 = p(d, "meas2");
+    for args in [
+        vec!["eval", "--model", &leather, "--samples", &bad, &test],
+        vec![
+            "reconstruct",
+            "--model",
+            &leather,
+            "--samples",
+            &bad,
+            "--measurements",
+            &meas,
+            "-o",
+            &rec,
+        ],
+        vec!["measure", &test, "--samples", &bad, "-o", &meas2],
+    ] {
+        let out = btf(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("other-dome.json") && stderr.contains("belongs to other directions"),
+            "{args:?}: {stderr}"
+        );
+    }
+    assert!(!Path::new(&meas2).exists());
 }

@@ -47,5 +47,7 @@ mod strategy;
 
 pub use error::{Error, Result};
 pub use rows::{PairRows, kappa_of_gram};
-pub use set::{Cost, ModelIdentity, PairDirections, SampleSet, SampleSetFile};
+pub use set::{
+    Cost, DIRECTION_TOLERANCE_DEG, ModelIdentity, PairDirections, SampleSet, SampleSetFile,
+};
 pub use strategy::{Budget, MeasurementStrategy, STRATEGY_NAMES, StrategyParams, strategy_by_name};

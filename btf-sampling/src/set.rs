@@ -3,6 +3,7 @@
 use std::collections::BTreeSet;
 use std::path::Path;
 
+use btf_io::{Direction, Sampling};
 use btf_model::{LinearModel, ModelKind};
 use serde::{Deserialize, Serialize};
 
@@ -116,6 +117,13 @@ impl SampleSet {
         Ok(())
     }
 }
+
+/// Largest angle, in degrees, between a pair's stored direction and the direction at its
+/// index for the set to count as chosen on that sampling. Stored directions are the
+/// sampling's own, printed in shortest round-trip form, so they agree to about 1e-12°;
+/// directions that went through f32 (Bonn headers) agree to about 1e-5°. Distinct
+/// directions of any dome are degrees apart, so 0.01° separates the two cases widely.
+pub const DIRECTION_TOLERANCE_DEG: f64 = 0.01;
 
 /// What identifies the model a sample set was chosen for.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -255,6 +263,53 @@ impl SampleSetFile {
             self.model.view_count,
         );
         set.validate()?;
+        Ok(set)
+    }
+
+    /// The sample set, checked against the samplings it is about to be used with (a
+    /// model's, a full BTF's or a measurement's, named by `against`): the same numbers of
+    /// lights and views, and each pair's stored directions within
+    /// [`DIRECTION_TOLERANCE_DEG`] of the directions at its indices. Indices alone would let
+    /// a set chosen on one dome pass on another of the same size and measure the wrong
+    /// pairs; `path` names the file in errors.
+    ///
+    /// # Errors
+    /// [`Error::File`] naming `path`, the first offending pair and both directions.
+    pub fn sample_set_on(
+        &self,
+        path: &Path,
+        lights: &Sampling,
+        views: &Sampling,
+        against: &str,
+    ) -> Result<SampleSet> {
+        let bad = |what: String| Error::File { path: path.to_path_buf(), what };
+        let set = self.sample_set().map_err(|e| bad(e.to_string()))?;
+        if (set.light_count, set.view_count) != (lights.len(), views.len()) {
+            return Err(bad(format!(
+                "indexes {}×{} light×view directions, {against} has {}×{}",
+                set.light_count,
+                set.view_count,
+                lights.len(),
+                views.len()
+            )));
+        }
+        for (pair, dirs) in self.pairs.iter().zip(&self.directions) {
+            let (l, v) = (lights.direction(pair[0]), views.direction(pair[1]));
+            let stored_l = Direction::from_degrees(dirs.light[0], dirs.light[1]);
+            let stored_v = Direction::from_degrees(dirs.view[0], dirs.view[1]);
+            let off = l.angle_to(&stored_l).max(v.angle_to(&stored_v)).to_degrees();
+            if off.is_nan() || off > DIRECTION_TOLERANCE_DEG {
+                return Err(bad(format!(
+                    "pair [{}, {}] was chosen at light {:?} / view {:?} (θ, φ in degrees), but {against} has {:?} / {:?} there: the set belongs to other directions",
+                    pair[0],
+                    pair[1],
+                    dirs.light,
+                    dirs.view,
+                    l.degrees(),
+                    v.degrees()
+                )));
+            }
+        }
         Ok(set)
     }
 

@@ -179,6 +179,38 @@ fn sample_file_round_trips_and_rejects_damage() {
     assert!(SampleSetFile::from_json("{}", Path::new("e.json")).is_err());
 }
 
+/// A set is checked against the samplings it meets by direction, not only by count: the
+/// same dome passes, the same number of directions rotated by 3° does not.
+#[test]
+fn sample_sets_are_checked_by_direction() {
+    let model = random_model(ModelKind::Abrdf, hemi(), 10, 15);
+    let s = strategy_by_name("random", &StrategyParams::default()).unwrap();
+    let set = s.select(&model, &Budget::pairs(15), 2, &NoProgress).unwrap();
+    let file = SampleSetFile::new(&set, &model, "m", serde_json::Value::Null).unwrap();
+    let path = Path::new("set.json");
+    let (lights, views) = (model.lights(), model.views());
+    assert_eq!(file.sample_set_on(path, lights, views, "the model").unwrap(), set);
+    let rotated = Sampling::new(
+        "rotated",
+        lights
+            .directions()
+            .iter()
+            .map(|d| {
+                let [t, p] = d.degrees();
+                Direction::from_degrees(t, p + 3.0)
+            })
+            .collect(),
+    );
+    let err = file.sample_set_on(path, &rotated, views, "the other dome").unwrap_err();
+    let msg = err.to_string();
+    assert!(matches!(err, Error::File { .. }), "{msg}");
+    assert!(msg.starts_with("set.json: ") && msg.contains("the other dome"), "{msg}");
+    assert!(msg.contains("belongs to other directions"), "{msg}");
+    let fewer = Sampling::new("fewer", lights.directions()[1..].to_vec());
+    let msg = file.sample_set_on(path, &fewer, views, "x").unwrap_err().to_string();
+    assert!(msg.contains("light×view directions"), "{msg}");
+}
+
 #[test]
 fn rows_and_measurement_rows() {
     let model = random_model(ModelKind::Abtf { patch: 2 }, hemi(), 12, 16);

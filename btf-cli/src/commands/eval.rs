@@ -97,7 +97,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if full.is_model11() {
         full.decode_model11()?;
     }
-    let set = SampleSetFile::read(&args.samples)?.sample_set()?;
+    let set = SampleSetFile::read(&args.samples)?.sample_set_on(
+        &args.samples,
+        &model.info().lights,
+        &model.info().views,
+        &format!("the model {}", args.model.display()),
+    )?;
     let pairs = btf_recon::sample_pairs(&set, model.channel(btf_color::ModelChannel::LogY))?;
     let noise = args.noise.map(|(shot, read)| Noise { shot, read, seed: args.seed });
     let params = ReconParams {

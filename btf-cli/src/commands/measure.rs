@@ -65,19 +65,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         btf.decode_model11()?;
     }
     let file = SampleSetFile::read(&args.samples)?;
-    let set = file.sample_set()?;
-    if (set.light_count, set.view_count) != (btf.lights().len(), btf.views().len()) {
-        bail!(
-            "{} indexes {}×{} light×view directions, {} has {}×{}",
-            args.samples.display(),
-            set.light_count,
-            set.view_count,
-            args.full.display(),
-            btf.lights().len(),
-            btf.views().len()
-        );
-    }
-    check_directions(&file, &btf, &args)?;
+    let set = file.sample_set_on(
+        &args.samples,
+        btf.lights(),
+        btf.views(),
+        &args.full.display().to_string(),
+    )?;
     let noise = args.noise.map(|(shot, read)| Noise { shot, read, seed: args.seed });
     let measurement = Measurement::simulate(&btf, &set.pairs, noise.as_ref())?;
     let mut parameters = serde_json::Map::new();
@@ -108,29 +101,4 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .map(|n| format!(" (noise shot {}, read {}, seed {})", n.shot, n.read, n.seed))
             .unwrap_or_default()
     ))
-}
-
-/// The sample set's recorded directions must be the material's (within 0.01°): a set
-/// chosen on another sampling of the same size would otherwise measure the wrong pairs.
-fn check_directions(file: &SampleSetFile, btf: &btf_io::Btf, args: &Args) -> anyhow::Result<()> {
-    for (pair, dirs) in file.pairs.iter().zip(&file.directions) {
-        let l = btf.lights().direction(pair[0]);
-        let v = btf.views().direction(pair[1]);
-        let want_l = btf_io::Direction::from_degrees(dirs.light[0], dirs.light[1]);
-        let want_v = btf_io::Direction::from_degrees(dirs.view[0], dirs.view[1]);
-        if l.angle_to(&want_l).to_degrees() > 0.01 || v.angle_to(&want_v).to_degrees() > 0.01 {
-            bail!(
-                "{}: pair [{}, {}] was chosen at light {:?} / view {:?} (degrees), but {} has {:?} / {:?} there",
-                args.samples.display(),
-                pair[0],
-                pair[1],
-                dirs.light,
-                dirs.view,
-                args.full.display(),
-                l.degrees(),
-                v.degrees()
-            );
-        }
-    }
-    Ok(())
 }

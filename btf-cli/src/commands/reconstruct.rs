@@ -200,7 +200,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             bail!("{} is defined on other directions than {}", f.display(), files[0].display());
         }
     }
-    let set = SampleSetFile::read(&args.samples)?.sample_set()?;
+    let set = SampleSetFile::read(&args.samples)?.sample_set_on(
+        &args.samples,
+        &lights,
+        &views,
+        &format!("the model {}", files[0].display()),
+    )?;
     let pairs = btf_recon::sample_pairs(&set, first.channel(btf_color::ModelChannel::LogY))?;
     let measured = Measurement::read_exr_dir(
         &args.measurements,
