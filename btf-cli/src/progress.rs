@@ -1,26 +1,79 @@
-//! Progress bars on stderr: the CLI's implementation of [`btf_io::Progress`].
+//! Progress on stderr: the CLI's implementation of [`btf_io::Progress`]. A terminal gets
+//! bars; a redirected stderr (a background run's log) gets plain lines instead, for tasks
+//! that last: where the task stands every [`LOG_EVERY`], and its time when it ends.
 
+use std::io::IsTerminal;
 use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use btf_io::{Flow, Progress};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-/// One indicatif bar per task, drawn on stderr only when it is a terminal (indicatif hides
-/// itself otherwise, so redirected output stays clean).
-#[derive(Debug, Default)]
+/// How often a redirected stderr hears of a running task; tasks shorter than this print
+/// nothing there, so short commands keep a clean stderr.
+const LOG_EVERY: Duration = Duration::from_secs(60);
+
+/// One indicatif bar per task on a terminal, or lines on a redirected stderr.
+#[derive(Debug)]
 pub struct Bars {
     current: Mutex<Option<ProgressBar>>,
+    /// `None` on a terminal.
+    lines: Option<Mutex<Option<LoggedTask>>>,
+}
+
+#[derive(Debug)]
+struct LoggedTask {
+    name: String,
+    total: u64,
+    done: u64,
+    started: Instant,
+    last: Instant,
+}
+
+impl Default for Bars {
+    fn default() -> Self {
+        let lines = (!std::io::stderr().is_terminal()).then(|| Mutex::new(None));
+        Bars { current: Mutex::new(None), lines }
+    }
 }
 
 impl Bars {
-    /// Bars on stderr.
+    /// Progress on stderr.
     pub fn new() -> Self {
         Bars::default()
     }
+
+    fn log_finished(&self) {
+        if let Some(lines) = &self.lines
+            && let Ok(mut task) = lines.lock()
+            && let Some(t) = task.take()
+            && t.started.elapsed() >= LOG_EVERY
+        {
+            eprintln!("{}: done in {}", t.name, minutes(t.started.elapsed()));
+        }
+    }
+}
+
+fn minutes(d: Duration) -> String {
+    let s = d.as_secs();
+    format!("{} min {:02} s", s / 60, s % 60)
 }
 
 impl Progress for Bars {
     fn begin(&self, task: &str, total: u64) {
+        self.log_finished();
+        if let Some(lines) = &self.lines
+            && let Ok(mut current) = lines.lock()
+        {
+            let now = Instant::now();
+            *current = Some(LoggedTask {
+                name: task.to_string(),
+                total,
+                done: 0,
+                started: now,
+                last: now,
+            });
+        }
         let bar = if total > 0 {
             ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr())
         } else {
@@ -45,6 +98,17 @@ impl Progress for Bars {
     }
 
     fn advance(&self, units: u64) -> Flow {
+        if let Some(lines) = &self.lines
+            && let Ok(mut current) = lines.lock()
+            && let Some(t) = current.as_mut()
+        {
+            t.done += units;
+            if t.last.elapsed() >= LOG_EVERY {
+                t.last = Instant::now();
+                let of = if t.total > 0 { format!("/{}", t.total) } else { String::new() };
+                eprintln!("{}: {}{of} after {}", t.name, t.done, minutes(t.started.elapsed()));
+            }
+        }
         if let Ok(current) = self.current.lock() {
             if let Some(bar) = current.as_ref() {
                 bar.inc(units);
@@ -54,6 +118,7 @@ impl Progress for Bars {
     }
 
     fn finish(&self) {
+        self.log_finished();
         if let Ok(mut current) = self.current.lock() {
             if let Some(bar) = current.take() {
                 bar.finish_and_clear();

@@ -45,11 +45,14 @@ impl Stopwatch {
         reset_peak();
         let start = Instant::now();
         let out = f();
-        self.stats.push(StageStat {
+        let stat = StageStat {
             stage: name.into(),
             seconds: start.elapsed().as_secs_f64(),
             peak_mib: read_peak_mib(),
-        });
+        };
+        let peak = stat.peak_mib.map_or_else(String::new, |m| format!(", peak {m:.0} MiB"));
+        log::info!("{}: {:.1} s{peak}", stat.stage, stat.seconds);
+        self.stats.push(stat);
         out
     }
 

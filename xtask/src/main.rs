@@ -130,7 +130,8 @@ fn paper(root: &Path, args: &[String]) -> Result<()> {
     std::fs::rename(&tmp, out.join("spec.json")).context("writing spec.json")?;
     let btf = root.join("target/release/btf");
     let status = Command::new(&btf)
-        .args(["demo", "--preset", &preset, "--out"])
+        // -v: a line per finished stage, for the log of a run that takes hours.
+        .args(["-v", "demo", "--preset", &preset, "--out"])
         .arg(&out)
         .args(&demo_args)
         .env("BTF_GIT_REVISION", revision.trim())

@@ -3,7 +3,6 @@
 
 use std::path::PathBuf;
 
-use anyhow::bail;
 use btf_io::{ExrDirOptions, ExrPixel};
 use btf_recon::{Measurement, Noise};
 use btf_sampling::SampleSetFile;

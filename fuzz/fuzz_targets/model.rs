@@ -1,0 +1,5 @@
+//! libFuzzer target: [`btf_fuzz::model`] on every input.
+
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| btf_fuzz::model(data));
