@@ -5,7 +5,8 @@
 # sdist that needs Cython < 0.30 and numpy < 2 at build time, so it is built here without
 # build isolation against the pinned versions below.
 #
-# Needs: python3.11 (with venv), a C++ compiler, and access to PyPI.
+# Needs: python3.11 (with venv and headers) and a C++ compiler, installed with apt-get on
+# Debian when missing; access to PyPI.
 # Idempotent: does nothing if the venv is complete; rebuilds it if a previous run broke off.
 set -euo pipefail
 
@@ -30,6 +31,26 @@ flock 9
 
 if [[ -f "$MARKER" && "$(cat "$MARKER")" == "$STAMP" ]] && "$VENV/bin/python" -c 'import btf_extractor' 2>/dev/null; then
     exit 0
+fi
+
+# A fresh Debian 12 with only Rust lacks the interpreter, its venv and headers, and g++:
+# installed here with apt-get when this runs as root or with sudo.
+missing=()
+if ! command -v "$PYTHON" >/dev/null; then
+    missing+=(python3.11 python3.11-venv python3.11-dev)
+else
+    "$PYTHON" -c 'import ensurepip, venv' 2>/dev/null || missing+=(python3.11-venv)
+    "$PYTHON" -c 'import os, sysconfig; raise SystemExit(not os.path.exists(os.path.join(sysconfig.get_paths()["include"], "Python.h")))' \
+        || missing+=(python3.11-dev)
+fi
+command -v c++ >/dev/null || command -v g++ >/dev/null || missing+=(g++)
+if [[ ${#missing[@]} -gt 0 ]] && command -v apt-get >/dev/null; then
+    sudo=()
+    [[ "$(id -u)" -eq 0 ]] || sudo=(sudo)
+    echo "setup-interop: installing ${missing[*]} with apt-get" >&2
+    "${sudo[@]}" apt-get update -qq || fail "apt-get update failed"
+    "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" \
+        || fail "apt-get install ${missing[*]} failed"
 fi
 
 command -v "$PYTHON" >/dev/null || fail "needs $PYTHON (set PYTHON=... to use another 3.8–3.11 interpreter)"
