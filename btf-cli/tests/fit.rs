@@ -92,3 +92,32 @@ fn sharded_fit_writes_the_same_model_and_model_info_reads_it() {
         );
     }
 }
+
+/// Checkpoints of one input are not reused for another: a rerun with another --size is
+/// refused naming the checkpoint, and --refit-stale fits the changed materials anew, giving
+/// the model a fresh fit gives.
+#[test]
+fn checkpoints_of_another_input_are_refused_or_refitted() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let ck = d("ck");
+    ok(&args(&["--checkpoints", &ck, "--material", "1"]));
+    let mut other: Vec<&str> = args(&[]);
+    let size = other.iter().position(|&a| a == "--size").unwrap() + 1;
+    other[size] = "8";
+    let (resumed, fresh) = (d("resumed.safetensors"), d("fresh.safetensors"));
+    let mut rerun = other.clone();
+    rerun.extend(["--checkpoints", &ck, "-o", &resumed]);
+    let out = btf(&rerun);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("0001-gravel02.log_y.safetensors"), "{err}");
+    assert!(err.contains("checkpoint of another input") && err.contains("\"size\":9"), "{err}");
+    assert!(!std::path::Path::new(&resumed).exists());
+    rerun.push("--refit-stale");
+    ok(&rerun);
+    let mut plain = other.clone();
+    plain.extend(["-o", &fresh]);
+    ok(&plain);
+    assert_eq!(std::fs::read(&resumed).unwrap(), std::fs::read(&fresh).unwrap());
+}

@@ -642,6 +642,37 @@ fn load(
 
 /// Whether a file name has the form [`Checkpoint::file_name`] gives (other files in the
 /// folder, such as a model written next to the checkpoints, are ignored).
+/// The checkpoints in `dir` of `source`'s materials that were fitted on another input: their
+/// recorded fingerprint differs from [`MaterialSource::fingerprint`] now (a replaced file,
+/// another crop or size). A fit refuses these; a caller that wants those materials fitted
+/// anew removes them first. Only checkpoints under the names this source's materials
+/// would use are examined, so other files in `dir` are left alone.
+///
+/// # Errors
+/// As [`Checkpoint::load_header`] and [`MaterialSource::fingerprint`].
+pub fn stale_checkpoints(dir: &Path, source: &dyn MaterialSource) -> Result<Vec<PathBuf>> {
+    let mut stale = Vec::new();
+    for index in 0..source.len() {
+        let name = source.name(index);
+        let mut input = None;
+        for c in ModelChannel::ALL {
+            let path = dir.join(Checkpoint::file_name(index, &name, c));
+            if !path.is_file() {
+                continue;
+            }
+            let recorded = Checkpoint::load_header(&path)?.input;
+            let now = match &input {
+                Some(v) => v,
+                None => input.insert(source.fingerprint(index)?),
+            };
+            if &recorded != now {
+                stale.push(path);
+            }
+        }
+    }
+    Ok(stale)
+}
+
 fn is_checkpoint_name(name: &str) -> bool {
     let digits = name.bytes().take_while(u8::is_ascii_digit).count();
     digits >= 4

@@ -35,7 +35,7 @@ mod tensors;
 
 pub use cluster::{
     CHECKPOINT_FORMAT, Checkpoint, ClusterFitParams, FitOutcome, MaterialFit, fit_cluster,
-    fit_material, merge_checkpoints,
+    fit_material, merge_checkpoints, stale_checkpoints,
 };
 pub use file::{
     ClusterModel, FORMAT_VERSION, MODEL_FORMAT, ModelInfo, keys, orthonormality_tolerance,

@@ -8,6 +8,7 @@ use anyhow::{Context, bail};
 use btf_io::{FileSource, MaterialSource, ReadOptions, Sampling};
 use btf_model::{
     ClusterFitParams, FitOutcome, Fitter, ModelKind, fit_cluster, fit_material, merge_checkpoints,
+    stale_checkpoints,
 };
 use btf_synth::{Class, ClassSource};
 
@@ -68,6 +69,11 @@ pub struct Args {
     /// Folder for per-material checkpoints: an interrupted fit resumes from them.
     #[arg(long, value_name = "DIR")]
     pub checkpoints: Option<PathBuf>,
+    /// Fit anew the materials whose checkpoints were made from another input (a replaced
+    /// file, another --size or --crop): their checkpoints are removed first. Without it
+    /// such checkpoints are refused.
+    #[arg(long, requires = "checkpoints")]
+    pub refit_stale: bool,
     /// Fit only material I of the selection (0-based, e.g. $SLURM_ARRAY_TASK_ID) into
     /// --checkpoints, and write no model.
     #[arg(long, value_name = "I", requires = "checkpoints", conflicts_with = "merge")]
@@ -207,6 +213,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let source = source(&args)?;
     let params = params(&args)?;
+    if let (true, Some(dir)) = (args.refit_stale, &args.checkpoints)
+        && dir.is_dir()
+    {
+        for path in stale_checkpoints(dir, source.as_ref())? {
+            log::warn!("{}: made from another input, fitting it anew", path.display());
+            std::fs::remove_file(&path).with_context(|| format!("removing {}", path.display()))?;
+        }
+    }
     if let Some(index) = args.material {
         if index >= source.len() {
             bail!(
