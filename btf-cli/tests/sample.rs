@@ -127,3 +127,32 @@ fn sample_then_plot() {
     let out = btf(&["sample", "--model", m, "--strategy", "annealing", "-o", "/dev/null"]);
     assert_eq!(out.status.code(), Some(1));
 }
+
+/// Outputs that would destroy an input or hold the wrong kind of file are refused before any
+/// work, and the model is left as it was: a sample set written onto the model (by name or
+/// by extension) and a merge of the model with itself onto itself.
+#[test]
+fn outputs_onto_the_model_or_of_the_wrong_kind_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.safetensors");
+    save_model(&model);
+    let before = std::fs::read(&model).unwrap();
+    let m = model.to_str().unwrap();
+    let other = dir.path().join("set.safetensors");
+    for (args, needle) in [
+        (vec!["sample", "--model", m, "--strategy", "pmap7", "-o", m], "not a .safetensors file"),
+        (
+            vec!["sample", "--model", m, "--strategy", "pmap7", "-o", other.to_str().unwrap()],
+            "not a .safetensors file",
+        ),
+        (vec!["merge", m, m, "-o", m], "is an input of this run"),
+        (vec!["fit", "--class", "gravel", "-o", "model.json"], "not a .json file"),
+    ] {
+        let out = btf(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    assert_eq!(std::fs::read(&model).unwrap(), before);
+    assert!(!other.exists());
+}

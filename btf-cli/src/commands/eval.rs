@@ -91,6 +91,9 @@ pub struct Args {
 
 /// Runs `btf eval`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(output) = &args.output {
+        super::check_extension(output, "a PNG image", &["png"])?;
+    }
     let model = load_model(&args.model)?;
     let bars = Bars::new();
     let mut full = read_full(&args.full, &bars)?;

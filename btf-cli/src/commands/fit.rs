@@ -199,6 +199,9 @@ pub fn run_material(args: Args) -> anyhow::Result<()> {
 
 /// Runs `btf fit`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if let Some(output) = &args.output {
+        super::check_extension(output, "a safetensors model", &["safetensors"])?;
+    }
     if let Some(n) = args.jobs {
         // Ignored (with a note) if the pool already exists, e.g. from --threads.
         if rayon::ThreadPoolBuilder::new().num_threads(n).build_global().is_err() {

@@ -29,6 +29,7 @@ pub struct Args {
 
 /// Runs `btf merge`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::check_extension(&args.output, "a safetensors model", &["safetensors"])?;
     let keep = args.keep.map(|k| usize::try_from(k).unwrap_or(usize::MAX));
     let model = match args.inputs.as_slice() {
         [dir] if dir.is_dir() => merge_checkpoints(dir, keep)

@@ -25,6 +25,27 @@ use std::io::Write;
 use anyhow::Context;
 use btf_io::{Crop, Sampling};
 
+/// Refuses an output whose extension names another kind of file than the command writes
+/// (`btf sample -o model.safetensors` would put JSON where a model is expected); checked
+/// before any work. A path without an extension (`/dev/null`, `out`) is taken as given.
+pub fn check_extension(
+    path: &std::path::Path,
+    writes: &str,
+    allowed: &[&str],
+) -> anyhow::Result<()> {
+    if let Some(ext) = path.extension().and_then(|e| e.to_str())
+        && !allowed.iter().any(|a| a.eq_ignore_ascii_case(ext))
+    {
+        let list: Vec<String> = allowed.iter().map(|a| format!(".{a}")).collect();
+        anyhow::bail!(
+            "{}: refused: this command writes {writes}, which is not a .{ext} file (use {})",
+            path.display(),
+            list.join(" or ")
+        );
+    }
+    Ok(())
+}
+
 /// Writes `text` to stdout (an error, not a panic, if the reader has gone away).
 pub fn emit(text: &str) -> anyhow::Result<()> {
     let mut out = std::io::stdout().lock();

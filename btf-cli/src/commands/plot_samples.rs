@@ -29,6 +29,7 @@ pub struct Args {
 
 /// Runs `btf plot-samples`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::check_extension(&args.output, "a PNG image", &["png"])?;
     let file = SampleSetFile::read(&args.samples)?;
     let fig = plot_sample_set(&file, args.size.clamp(64, 4096));
     let (w, h) = (u32::try_from(fig.width)?, u32::try_from(fig.height)?);

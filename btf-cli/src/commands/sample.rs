@@ -60,6 +60,7 @@ pub struct Args {
 
 /// Runs `btf sample`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::check_extension(&args.output, "a sample-set JSON file", &["json"])?;
     let channel = ModelChannel::from_name(&args.channel).with_context(|| {
         format!("unknown channel {:?} (log_y, u_over_y, v_over_y)", args.channel)
     })?;

@@ -53,6 +53,7 @@ fn nearest(s: &Sampling, thetas: &[f64], phi: f64) -> anyhow::Result<Vec<usize>>
 
 /// Runs `btf sheet`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::check_extension(&args.output, "a PNG image", &["png"])?;
     let bars = Bars::new();
     let path = Path::new(&args.input);
     let (btf, default_title) = if path.exists() {
