@@ -112,3 +112,99 @@ fn convert_reads_a_ubo2003_archive() {
     assert_eq!(b.value(2, 3, 0, 0, 1), 0.5);
     assert!(b.views().direction(1).angle_to(&btf_io::Direction::from_degrees(45.0, 90.0)) < 1e-6);
 }
+
+/// A folder output never costs the user a file: a target holding files this tool did not
+/// write (here an unrelated manifest.json and notes) is refused with everything left in
+/// place; a folder this tool wrote is replaced whole.
+#[test]
+fn folder_outputs_refuse_foreign_folders_and_replace_their_own() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, bdi) = sample(dir.path());
+    let target = dir.path().join("shared");
+    std::fs::create_dir(&target).unwrap();
+    let foreign = [("manifest.json", "{\"project\": \"someone else's\"}"), ("notes.txt", "keep")];
+    for (name, text) in foreign {
+        std::fs::write(target.join(name), text).unwrap();
+    }
+    let convert = |out: &Path| {
+        btf(&["convert", bdi.to_str().unwrap(), out.to_str().unwrap(), "--format", "exr-dir"])
+    };
+    let out = convert(&target);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("shared") && err.contains("refused"), "{err}");
+    for (name, text) in foreign {
+        assert_eq!(std::fs::read_to_string(target.join(name)).unwrap(), text);
+    }
+    assert_eq!(std::fs::read_dir(&target).unwrap().count(), 2, "nothing added");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2, "no temporary left beside it");
+
+    let own = dir.path().join("own");
+    assert!(convert(&own).status.success());
+    std::fs::write(own.join("l000_v000.exr"), b"damaged").unwrap();
+    assert!(convert(&own).status.success(), "its own exr-dir is replaced");
+    assert_ne!(std::fs::read(own.join("l000_v000.exr")).unwrap(), b"damaged");
+}
+
+/// SIGTERM in the middle of a write removes the temporaries and leaves the previous output
+/// as it was (exit status 130).
+#[cfg(unix)]
+#[test]
+fn a_terminated_write_leaves_no_temporaries_and_the_old_output() {
+    use std::process::{Command, Stdio};
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let big = dir.path().join("big.bdi");
+    ok(&[
+        "synth",
+        "--class",
+        "wood",
+        "--size",
+        "48",
+        "--sampling",
+        "hemi3x12",
+        "-o",
+        big.to_str().unwrap(),
+    ]);
+    let target = dir.path().join("out.btf");
+    std::fs::write(&target, b"the previous output").unwrap();
+    let temporaries = || -> Vec<String> {
+        std::fs::read_dir(dir.path())
+            .unwrap()
+            .filter_map(|e| e.unwrap().file_name().into_string().ok())
+            .filter(|n| n.contains(".btf-tmp-"))
+            .collect()
+    };
+    // Catching the process mid-write depends on timing: try a few times.
+    let mut caught = false;
+    for _ in 0..5 {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_btf"))
+            .args(["convert", big.to_str().unwrap(), target.to_str().unwrap(), "--format", "bdi"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        while temporaries().is_empty() && start.elapsed() < Duration::from_secs(60) {
+            if child.try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        }
+        if !temporaries().is_empty() {
+            let pid = child.id().to_string();
+            assert!(Command::new("kill").args(["-TERM", &pid]).status().unwrap().success());
+            let status = child.wait().unwrap();
+            if status.code() == Some(130) {
+                caught = true;
+                assert!(temporaries().is_empty(), "{:?}", temporaries());
+                assert_eq!(std::fs::read(&target).unwrap(), b"the previous output");
+                break;
+            }
+        } else {
+            child.wait().unwrap();
+        }
+        std::fs::write(&target, b"the previous output").unwrap();
+    }
+    assert!(caught, "the write was never caught in the middle");
+}
