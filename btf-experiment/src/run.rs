@@ -9,7 +9,8 @@ use btf_model::{
     fit_cluster,
 };
 use btf_recon::{
-    ChannelModels, CrossValidation, Guard, ReconParams, Solver, evaluate, projection_error,
+    ChannelErrors, ChannelModels, CrossValidation, Guard, ReconParams, Solver,
+    evaluate_with_projection, projection_error,
 };
 use btf_sampling::{Budget, PairRows, SampleSet, StrategyParams, strategy_by_name};
 use btf_synth::{Class, ClassSource, MaterialSpec, SynthOptions};
@@ -173,7 +174,9 @@ fn sweep_point(
         let rows: Vec<usize> = set.pairs.iter().map(|&(l, v)| v * n_lights + l).collect();
         PairRows::new(&models[0]).kappa_svd(&rows).unwrap_or(f64::INFINITY)
     };
-    let (log_y, strategy) = match reconstruct(models, test, set, progress) {
+    // A sweep reads only the reconstruction error: NaN stands for the projection errors,
+    // which are not computed.
+    let (log_y, strategy) = match reconstruct(models, test, set, [f64::NAN; 3], progress) {
         Ok(rec) => (Some(rec.result.reconstruction_error[0]), rec.result.strategy),
         Err(Error::Recon(e)) => {
             log::warn!("sweep {label} k={k} pairs={pairs}: {e}");
@@ -306,15 +309,26 @@ struct Reconstructed {
     btf: Btf,
 }
 
+/// `projection`: the models' projection errors on `test`, known to the caller (they do not
+/// depend on the set, and recomputing them is a full projection per channel).
 fn reconstruct(
     models: &Truncated,
     test: &Btf,
     set: SampleSet,
+    projection: [f64; 3],
     progress: &dyn Progress,
 ) -> Result<Reconstructed> {
     let mut strategy = set.strategy.clone();
     let plain = ReconParams { guard: models.guard.clone(), ..ReconParams::default() };
-    let (eval, btf) = match evaluate(&refs(models), test, &set.pairs, None, &plain, progress) {
+    let (eval, btf) = match evaluate_with_projection(
+        &refs(models),
+        test,
+        &set.pairs,
+        None,
+        &plain,
+        Some(ChannelErrors::from_array(projection)),
+        progress,
+    ) {
         Err(btf_recon::Error::RankDeficient { .. }) => {
             // The paper's pseudo-inverse refuses a rank-deficient MU (it happens to a
             // fixed pmap set on some seeds); the table then shows the cross-validated
@@ -330,7 +344,15 @@ fn reconstruct(
                 }),
                 ..plain
             };
-            evaluate(&refs(models), test, &set.pairs, None, &params, progress)?
+            evaluate_with_projection(
+                &refs(models),
+                test,
+                &set.pairs,
+                None,
+                &params,
+                Some(ChannelErrors::from_array(projection)),
+                progress,
+            )?
         }
         other => other?,
     };
@@ -465,37 +487,38 @@ pub fn run_class(
     })?;
     let pmap = format!("pmap{}", preset.pmap_grid);
     let params = StrategyParams { steps: Some(preset.alg1_steps), patience: None };
-    let mut run_model = |label: &str, models: &Truncated| -> Result<Vec<SamplingResult>> {
-        let log_y: &dyn LinearModel = &models[0];
-        let pmap_set = clock.stage(format!("{id}/sample-{label}-{pmap}"), || {
-            strategy_by_name(&pmap, &params)?.select(
-                log_y,
-                &Budget::default(),
-                preset.seed,
-                progress,
-            )
-        })?;
-        let budget = Budget::pairs(pmap_set.pairs.len());
-        let opt_set = clock.stage(format!("{id}/sample-{label}-alg1"), || {
-            strategy_by_name("alg1", &params)?.select(log_y, &budget, preset.seed, progress)
-        })?;
-        let mut results = Vec::new();
-        for set in [pmap_set, opt_set] {
-            let name = set.strategy.clone();
-            let rec = clock.stage(format!("{id}/reconstruct-{label}-{name}"), || {
-                reconstruct(models, &test11, set, progress)
+    let mut run_model =
+        |label: &str, models: &Truncated, projection: [f64; 3]| -> Result<Vec<SamplingResult>> {
+            let log_y: &dyn LinearModel = &models[0];
+            let pmap_set = clock.stage(format!("{id}/sample-{label}-{pmap}"), || {
+                strategy_by_name(&pmap, &params)?.select(
+                    log_y,
+                    &Budget::default(),
+                    preset.seed,
+                    progress,
+                )
             })?;
-            if let Some(figure) = &mut figure {
-                clock.stage(format!("{id}/figure-{label}-{name}"), || {
-                    figure.add(&format!("{label}-{name}"), &rec.btf, progress)
+            let budget = Budget::pairs(pmap_set.pairs.len());
+            let opt_set = clock.stage(format!("{id}/sample-{label}-alg1"), || {
+                strategy_by_name("alg1", &params)?.select(log_y, &budget, preset.seed, progress)
+            })?;
+            let mut results = Vec::new();
+            for set in [pmap_set, opt_set] {
+                let name = set.strategy.clone();
+                let rec = clock.stage(format!("{id}/reconstruct-{label}-{name}"), || {
+                    reconstruct(models, &test11, set, projection, progress)
                 })?;
+                if let Some(figure) = &mut figure {
+                    clock.stage(format!("{id}/figure-{label}-{name}"), || {
+                        figure.add(&format!("{label}-{name}"), &rec.btf, progress)
+                    })?;
+                }
+                results.push(rec.result);
             }
-            results.push(rec.result);
-        }
-        Ok(results)
-    };
-    let abrdf_samplings = run_model("abrdf", &abrdf2)?;
-    let abtf_samplings = run_model("abtf", &abtf2)?;
+            Ok(results)
+        };
+    let abrdf_samplings = run_model("abrdf", &abrdf2, abrdf_proj)?;
+    let abtf_samplings = run_model("abtf", &abtf2, abtf_proj)?;
 
     let (mut sweep_samples, mut sweep_basis) = (Vec::new(), Vec::new());
     if let Some(abtf) = &abtf {

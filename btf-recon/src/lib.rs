@@ -47,8 +47,9 @@ pub use cv::{CrossValidation, CvReport, ModelChoice, choose_model, cross_validat
 pub use error::{Error, Result};
 pub use guard::{ChannelRanges, Guard, GuardReport, value_range, widen};
 pub use material::{
-    ChannelModels, ChannelReport, Evaluation, ReconParams, ReconReport, evaluate, project_model11,
-    reconstruct_material, reconstruct_model11, sample_pairs,
+    ChannelModels, ChannelReport, Evaluation, ReconParams, ReconReport, evaluate,
+    evaluate_with_projection, project_model11, reconstruct_material, reconstruct_model11,
+    sample_pairs,
 };
 pub use measurement::{DEFAULT_DIRECTION_TOLERANCE_DEG, Measurement, Noise, match_directions};
 pub use metrics::{

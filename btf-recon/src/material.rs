@@ -278,6 +278,25 @@ pub fn evaluate(
     params: &ReconParams,
     progress: &dyn Progress,
 ) -> Result<(Evaluation, Btf)> {
+    evaluate_with_projection(models, full, pairs, noise, params, None, progress)
+}
+
+/// [`evaluate`], given the projection errors of `models` on `full` if the caller has them
+/// already ([`metrics::projection_errors`]): they do not depend on the pairs, and each is a
+/// full projection of the material, the most expensive part of an evaluation at large `k`,
+/// so an experiment that evaluates several samplings with one model computes them once.
+///
+/// # Errors
+/// As [`evaluate`].
+pub fn evaluate_with_projection(
+    models: &ChannelModels<'_>,
+    full: &Btf,
+    pairs: &[(usize, usize)],
+    noise: Option<&Noise>,
+    params: &ReconParams,
+    projection_error: Option<metrics::ChannelErrors>,
+    progress: &dyn Progress,
+) -> Result<(Evaluation, Btf)> {
     // Only one copy of the truth is held besides the caller's: the model-11 form the errors
     // are taken in (the caller's own if it is model 11); RGB values are decoded as needed.
     let encoded;
@@ -303,8 +322,10 @@ pub fn evaluate(
     }
     seconds += start.elapsed().as_secs_f64();
     let rgb = metrics::compare_rgb(full, &rec)?;
-    let projection_error =
-        metrics::projection_errors(models, model11, params.batch_bytes, &NoProgress)?;
+    let projection_error = match projection_error {
+        Some(known) => known,
+        None => metrics::projection_errors(models, model11, params.batch_bytes, &NoProgress)?,
+    };
     Ok((
         Evaluation {
             projection_error,

@@ -7,8 +7,8 @@ use btf_io::{Btf, Limits, NoProgress, Sampling};
 use btf_model::{ChannelModel, LinearModel, ModelKind};
 use btf_recon::{
     ChannelModels, CrossValidation, Error, Guard, Noise, PatchGrid, ReconParams, Reconstructor,
-    Solver, choose_model, cross_validate, evaluate, project_into, reconstruct_material,
-    relative_error,
+    Solver, choose_model, cross_validate, evaluate, evaluate_with_projection, project_into,
+    projection_errors, reconstruct_material, relative_error,
 };
 use ndarray::{Array1, Array2, ShapeBuilder};
 use proptest::prelude::*;
@@ -570,4 +570,36 @@ fn noise_and_solver_plumbing() {
     assert!(eval.reconstruction_error.log_y < 1e-2, "{eval:?}");
     // The projection of a constant onto models containing it is exact.
     assert!(eval.projection_error.log_y < 1e-5, "{eval:?}");
+}
+
+/// Projection errors handed to `evaluate_with_projection` are what `evaluate` computes:
+/// `projection_errors` on the colour-model-11 truth (checked on a material the models do not
+/// contain, so the errors are far from zero); the rest of the evaluation is unchanged.
+#[test]
+fn known_projection_errors_are_the_computed_ones() {
+    let models: Vec<ChannelModel> = ModelChannel::ALL
+        .iter()
+        .enumerate()
+        .map(|(i, &c)| random_model(ModelKind::Abrdf, c, 8, 0.9, false, 90 + i as u64))
+        .collect();
+    let refs: ChannelModels<'_> = [&models[0], &models[1], &models[2]];
+    let mut full = constant_btf(3, 3, [0.4, 0.3, 0.2]);
+    for (i, v) in full.data_mut().iter_mut().enumerate() {
+        *v *= 1.0 + 0.5 * ((i * 13) % 7) as f32 / 7.0;
+    }
+    let pairs = random_pairs(12, 91);
+    let (eval, rec) = evaluate(&refs, &full, &pairs, None, &raw(), &NoProgress).unwrap();
+    let mut model11 = full.clone();
+    model11.encode_model11().unwrap();
+    let direct =
+        projection_errors(&refs, &model11, ReconParams::default().batch_bytes, &NoProgress)
+            .unwrap();
+    assert_eq!(direct, eval.projection_error);
+    assert!(direct.log_y > 1e-3, "{direct:?}");
+    let (known, rec2) =
+        evaluate_with_projection(&refs, &full, &pairs, None, &raw(), Some(direct), &NoProgress)
+            .unwrap();
+    assert_eq!(known.projection_error, direct);
+    assert_eq!(known.reconstruction_error, eval.reconstruction_error);
+    assert_eq!(rec2.data(), rec.data());
 }
