@@ -188,7 +188,7 @@ fn default_outputs_are_ignored_by_git() {
         ".venv-sklearn/bin/python",
         ".model.safetensors.btf-tmp-0123456789abcdef",
         "fuzz/target/x",
-        "fuzz/artifacts/header/crash-0",
+        "fuzz/coverage/bonn/coverage.profdata",
     ];
     let out = Command::new("git")
         .args(["check-ignore", "--no-index", "--stdin", "-v", "-n"])
