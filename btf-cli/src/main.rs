@@ -82,6 +82,8 @@ enum Command {
     Measure(commands::measure::Args),
     /// Reconstruct a full BTF from sparse measurements with a cluster model.
     Reconstruct(commands::reconstruct::Args),
+    /// Join the tiles of a split reconstruction into one BTF file.
+    Assemble(commands::assemble::Args),
     /// Simulate, reconstruct and report projection and reconstruction errors.
     Eval(commands::eval::Args),
 }
@@ -151,6 +153,7 @@ fn main() -> ExitCode {
         Command::ModelInfo(args) => commands::model_info::run(args),
         Command::Measure(args) => commands::measure::run(args),
         Command::Reconstruct(args) => commands::reconstruct::run(args),
+        Command::Assemble(args) => commands::assemble::run(args),
         Command::Eval(args) => commands::eval::run(args),
         Command::Synth(args) => commands::synth::run(args),
         Command::Sheet(args) => commands::sheet::run(args),

@@ -9,33 +9,38 @@ fn p(dir: &Path, name: &str) -> String {
     dir.join(name).display().to_string()
 }
 
-/// Two cluster models, a held-out material, a sample set; then measure → reconstruct
-/// (one model, a folder of two with the choice, ridge) → eval (JSON keys), and the
-/// errors a lab meets: an image at a direction the model does not know, a missing pair.
-#[test]
-fn measure_reconstruct_eval() {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
+/// What the tests start from: cluster models of leather and wood (ABTF, 9×9 texels on
+/// `hemi2x6`, fitted on the members `materials`) in `d/models`, the held-out leather12 and
+/// a random 12-pair sample set.
+struct Setup {
+    leather: String,
+    models: String,
+    test: String,
+    samples: String,
+}
+
+fn setup(d: &Path, materials: &str) -> Setup {
     let models = d.join("models");
     std::fs::create_dir(&models).unwrap();
-    let common = [
-        "--size",
-        "9",
-        "--sampling",
-        "hemi2x6",
-        "--components",
-        "8,4,4",
-        "--keep",
-        "24",
-        "--materials",
-        "1-4",
-    ];
     for class in ["leather", "wood"] {
-        let mut args = vec!["fit", "--class", class];
-        args.extend(common);
         let out = p(&models, &format!("{class}.safetensors"));
-        args.extend(["-o", &out]);
-        ok(&args);
+        ok(&[
+            "fit",
+            "--class",
+            class,
+            "--size",
+            "9",
+            "--sampling",
+            "hemi2x6",
+            "--components",
+            "8,4,4",
+            "--keep",
+            "24",
+            "--materials",
+            materials,
+            "-o",
+            &out,
+        ]);
     }
     let leather = p(&models, "leather.safetensors");
     let test = p(d, "leather12.bdi");
@@ -54,7 +59,17 @@ fn measure_reconstruct_eval() {
     ]);
     let samples = p(d, "s.json");
     ok(&["sample", "--model", &leather, "--strategy", "random", "--budget", "12", "-o", &samples]);
+    Setup { leather, models: models.display().to_string(), test, samples }
+}
 
+/// Two cluster models, a held-out material, a sample set; then measure → reconstruct
+/// (one model, a folder of two with the choice, ridge) → eval (JSON keys), and the
+/// errors a lab meets: an image at a direction the model does not know, a missing pair.
+#[test]
+fn measure_reconstruct_eval() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let Setup { leather, models, test, samples } = setup(d, "1-4");
     let meas = p(d, "meas");
     let text = ok(&[
         "measure",
@@ -87,7 +102,7 @@ fn measure_reconstruct_eval() {
     let back = btf_io::read(Path::new(&rec), &btf_io::ReadOptions::default()).unwrap();
     assert_eq!((back.width(), back.height(), back.pairs()), (9, 9, 121));
 
-    let models_dir = models.display().to_string();
+    let models_dir = models.clone();
     let json = ok(&[
         "reconstruct",
         "--models",
@@ -230,4 +245,124 @@ fn measure_reconstruct_eval() {
         );
     }
     assert!(!Path::new(&meas2).exists());
+}
+
+/// A reconstruction split into tiles (`--tile I --tiles N`, each on one thread) and joined
+/// with `btf assemble` in another order is byte for byte the one-process file (on two
+/// threads), as DFMF and as BDI, with the paper's pseudo-inverse and with a folder of
+/// models and cross-validated ridge; a missing, repeated or foreign tile is refused,
+/// naming it, and nothing is written.
+#[test]
+fn tiles_join_to_the_one_process_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let Setup { leather, models, test, samples } = setup(d, "1-3");
+    let meas = p(d, "meas");
+    ok(&["measure", &test, "--samples", &samples, "-o", &meas]);
+    let models_dir = models.clone();
+
+    let plain: Vec<&str> = vec!["--model", &leather];
+    let chosen: Vec<&str> = vec!["--models", &models_dir, "--ridge", "auto"];
+    let mut first_tiles = Vec::new();
+    for (label, choice) in [("plain", &plain), ("chosen", &chosen)] {
+        let base = |extra: &[&str]| -> Vec<String> {
+            let mut v: Vec<String> =
+                ["reconstruct", "--samples", &samples, "--measurements", &meas]
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect();
+            v.extend(choice.iter().map(|s| s.to_string()));
+            v.extend(extra.iter().map(|s| s.to_string()));
+            v
+        };
+        let run = |args: Vec<String>| ok(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        let tiles: Vec<String> = (0..4).map(|i| p(d, &format!("{label}-{i}.tile"))).collect();
+        for (i, tile) in tiles.iter().enumerate() {
+            let mut args = vec!["--threads".to_string(), "1".to_string()];
+            args.extend(base(&["--tile", &i.to_string(), "--tiles", "4", "-o", tile]));
+            let text = run(args);
+            assert!(text.contains(&format!("wrote tile {i} of 4")), "{text}");
+        }
+        for ext in ["btf", "bdi"] {
+            let whole = p(d, &format!("{label}-whole.{ext}"));
+            let mut args = vec!["--threads".to_string(), "2".to_string()];
+            args.extend(base(&["-o", &whole]));
+            run(args);
+            let joined = p(d, &format!("{label}-joined.{ext}"));
+            let text = ok(&["assemble", &tiles[3], &tiles[1], &tiles[0], &tiles[2], "-o", &joined]);
+            assert!(text.contains("from 4 tiles"), "{text}");
+            assert!(
+                std::fs::read(&whole).unwrap() == std::fs::read(&joined).unwrap(),
+                "{label}: the assembled {ext} differs from the one-process file"
+            );
+        }
+        first_tiles.push(tiles);
+    }
+
+    let refused = |args: &[&str], want: &[&str]| {
+        let out = btf(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        for w in want {
+            assert!(stderr.contains(w), "{args:?}: {stderr} lacks {w:?}");
+        }
+    };
+    let t = &first_tiles[0];
+    let out = p(d, "bad.btf");
+    refused(
+        &["assemble", &t[0], &t[1], &t[3], "-o", &out],
+        &["tile 2 of 4 (rows 4..6) is missing"],
+    );
+    refused(
+        &["assemble", &t[0], &t[1], &t[1], &t[2], &t[3], "-o", &out],
+        &["plain-1.tile: is tile 1 of 4, as"],
+    );
+    let other = &first_tiles[1][2];
+    refused(
+        &["assemble", &t[0], &t[1], other, &t[3], "-o", &out],
+        &["chosen-2.tile: belongs to another reconstruction"],
+    );
+    assert!(!Path::new(&out).exists());
+    let tile_args = |i: &str, n: &str, o: &str| -> Vec<String> {
+        [
+            "reconstruct",
+            "--model",
+            &leather,
+            "--samples",
+            &samples,
+            "--measurements",
+            &meas,
+            "--tile",
+            i,
+            "--tiles",
+            n,
+            "-o",
+            o,
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let x = p(d, "x.tile");
+    let args = tile_args("4", "4", &x);
+    refused(&args.iter().map(String::as_str).collect::<Vec<_>>(), &["tile 4 of 4"]);
+    let args = tile_args("0", "10", &x);
+    refused(&args.iter().map(String::as_str).collect::<Vec<_>>(), &["texture of 9 rows"]);
+    let args = tile_args("0", "2", &out);
+    refused(&args.iter().map(String::as_str).collect::<Vec<_>>(), &["bad.btf: refused", ".tile"]);
+    let usage = btf(&[
+        "reconstruct",
+        "--model",
+        &leather,
+        "--samples",
+        &samples,
+        "--measurements",
+        &meas,
+        "--tile",
+        "0",
+        "-o",
+        &x,
+    ]);
+    assert_eq!(usage.status.code(), Some(2));
+    assert!(!Path::new(&x).exists());
 }

@@ -112,6 +112,14 @@ pub enum Error {
         /// Patch edge.
         patch: usize,
     },
+    /// A tile file that is malformed or does not belong with the others, with what is wrong.
+    #[error("{}: {reason}", path.display())]
+    Tile {
+        /// The tile file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
     /// Data that do not fit together (samplings, channels, sizes), with what differs.
     #[error("{0}")]
     Mismatch(String),

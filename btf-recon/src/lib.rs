@@ -13,6 +13,11 @@
 //! ([`CrossValidation`]), and the choice of a cluster model from the measurement alone
 //! ([`choose_model`]).
 //!
+//! Past one process: a band of texel rows reconstructs bit-identically to those rows of
+//! the whole texture ([`reconstruct_material_rows`]), so a texture split into tiles
+//! ([`tile_rows`], [`ReconTile`]) by separate jobs joins ([`assemble`]) into exactly the
+//! one-process result.
+//!
 //! ```
 //! use btf_color::ModelChannel;
 //! use btf_io::Sampling;
@@ -42,14 +47,15 @@ mod measurement;
 mod metrics;
 mod patches;
 mod reconstructor;
+mod tile;
 
 pub use cv::{CrossValidation, CvReport, ModelChoice, choose_model, cross_validate};
 pub use error::{Error, Result};
 pub use guard::{ChannelRanges, Guard, GuardReport, value_range, widen};
 pub use material::{
     ChannelModels, ChannelReport, Evaluation, ReconParams, ReconReport, evaluate,
-    evaluate_with_projection, project_model11, reconstruct_material, reconstruct_model11,
-    sample_pairs,
+    evaluate_with_projection, project_model11, reconstruct_material, reconstruct_material_rows,
+    reconstruct_model11, reconstruct_model11_rows, sample_pairs,
 };
 pub use measurement::{DEFAULT_DIRECTION_TOLERANCE_DEG, Measurement, Noise, match_directions};
 pub use metrics::{
@@ -59,3 +65,4 @@ pub use metrics::{
 };
 pub use patches::{DEFAULT_BATCH_BYTES, PatchGrid};
 pub use reconstructor::{Reconstructor, SolveInfo, Solver, default_rcond, project_into};
+pub use tile::{Assembled, ReconTile, TILE_MAGIC, TileHeader, assemble, tile_rows};

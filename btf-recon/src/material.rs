@@ -1,5 +1,6 @@
 //! A whole material: colour model 11, one model per channel, back to linear RGB.
 
+use std::ops::Range;
 use std::time::Instant;
 
 use btf_color::ModelChannel;
@@ -115,7 +116,35 @@ pub fn reconstruct_model11(
     params: &ReconParams,
     progress: &dyn Progress,
 ) -> Result<(Btf, ReconReport)> {
+    reconstruct_model11_rows(models, measurement, 0..measurement.height(), params, progress)
+}
+
+/// [`reconstruct_model11`] of the texel rows `rows` only: a `W × rows.len()` BTF whose
+/// values are bit-identical to those rows of the whole reconstruction (on the same
+/// machine and build). Everything that depends on the whole measurement (the solver's
+/// cross-validation, the measured guard's bounds) is still computed from all of it; only
+/// the patches that cover the band are reconstructed (the band and `p − 1` rows on either
+/// side). The report's guard counts are the band's, so the counts of bands that partition
+/// the texture add up to the whole reconstruction's.
+///
+/// # Errors
+/// As [`reconstruct_model11`]; [`Error::InvalidParameter`] for an empty band or one past
+/// the texture's last row.
+pub fn reconstruct_model11_rows(
+    models: &ChannelModels<'_>,
+    measurement: &Measurement,
+    rows: Range<usize>,
+    params: &ReconParams,
+    progress: &dyn Progress,
+) -> Result<(Btf, ReconReport)> {
     check_models(models, measurement.lights(), measurement.views())?;
+    let (w, h) = (measurement.width(), measurement.height());
+    if rows.is_empty() || rows.end > h {
+        return Err(Error::InvalidParameter(format!(
+            "texel rows {}..{} are not a band of a texture of {h} rows",
+            rows.start, rows.end
+        )));
+    }
     let encoded;
     let meas = if measurement.is_model11() {
         measurement
@@ -125,19 +154,26 @@ pub fn reconstruct_model11(
         encoded = m;
         &encoded
     };
-    let (w, h) = (meas.width(), meas.height());
+    let band = rows.len();
     let mut out = Btf::zeros(
         w,
-        h,
+        band,
         model11_names(),
         meas.lights().clone(),
         meas.views().clone(),
         &Limits::default(),
     )?;
-    let plane = out.texels() * out.pairs();
-    let grids: Vec<PatchGrid> =
-        models.iter().map(|m| PatchGrid::new(w, h, m.kind().patch())).collect::<Result<_>>()?;
-    progress.begin("reconstruct", grids.iter().map(|g| g.positions() as u64).sum());
+    let (n, ns) = (out.pairs(), meas.pairs().len());
+    let plane = out.texels() * n;
+    // The rows whose patches cover the band, per channel model: [y0, y1).
+    let mut crops = Vec::with_capacity(3);
+    for model in models {
+        let p = model.kind().patch();
+        PatchGrid::new(w, h, p)?;
+        let (y0, y1) = (rows.start.saturating_sub(p - 1), (rows.end + p - 1).min(h));
+        crops.push((y0, y1, PatchGrid::new(w, y1 - y0, p)?));
+    }
+    progress.begin("reconstruct", crops.iter().map(|c| c.2.positions() as u64).sum());
     let mut reports = Vec::with_capacity(3);
     let bounds = params.guard.bounds([0, 1, 2].map(|c| meas.channel_slice(c)));
     let mut clamped = [0u64; 3];
@@ -148,8 +184,21 @@ pub fn reconstruct_model11(
             &params.solver,
             Some((meas.channel(c), w, h)),
         )?;
+        let (y0, y1, grid) = crops[c];
+        let src = &meas.channel_slice(c)[y0 * w * ns..y1 * w * ns];
         let slot = &mut out.data_mut()[c * plane..(c + 1) * plane];
-        rec.reconstruct_into(meas.channel_slice(c), grids[c], slot, params.batch_bytes, progress)?;
+        if (y0, y1) == (rows.start, rows.end) {
+            rec.reconstruct_into(src, grid, slot, params.batch_bytes, progress)?;
+        } else {
+            let mut crop = Limits::default().try_filled(
+                "the rows around a band",
+                (grid.texels() * n) as u128,
+                0.0f32,
+            )?;
+            rec.reconstruct_into(src, grid, &mut crop, params.batch_bytes, progress)?;
+            let first = (rows.start - y0) * w * n;
+            slot.copy_from_slice(&crop[first..first + plane]);
+        }
         if let Some(b) = &bounds {
             clamped[c] = clamp_values(slot, b[c]);
         }
@@ -191,7 +240,24 @@ pub fn reconstruct_material(
     params: &ReconParams,
     progress: &dyn Progress,
 ) -> Result<(Btf, ReconReport)> {
-    let (mut btf, mut report) = reconstruct_model11(models, measurement, params, progress)?;
+    reconstruct_material_rows(models, measurement, 0..measurement.height(), params, progress)
+}
+
+/// [`reconstruct_material`] of the texel rows `rows` only, bit-identical to those rows of
+/// the whole result (see [`reconstruct_model11_rows`]): the unit of a tiled
+/// reconstruction ([`crate::ReconTile`]).
+///
+/// # Errors
+/// As [`reconstruct_model11_rows`].
+pub fn reconstruct_material_rows(
+    models: &ChannelModels<'_>,
+    measurement: &Measurement,
+    rows: Range<usize>,
+    params: &ReconParams,
+    progress: &dyn Progress,
+) -> Result<(Btf, ReconReport)> {
+    let (mut btf, mut report) =
+        reconstruct_model11_rows(models, measurement, rows, params, progress)?;
     btf.decode_model11()?;
     if params.guard != Guard::Off {
         report.guard.negative_rgb = zero_negative_rgb(&mut btf);

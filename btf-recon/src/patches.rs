@@ -12,6 +12,12 @@
 //! The engine processes patch positions in batches of preallocated buffers: gather the
 //! batch's input values into one matrix, one GEMM for the coefficients, one for the
 //! reconstruction, scatter-add into the output; nothing is allocated per patch.
+//!
+//! A batch never spans two rows of patch positions: each row is cut into batches from its
+//! left end. A band of texel rows reconstructed from a crop of the texture (with the
+//! `p − 1` rows around it) then meets exactly the batches, GEMM shapes and summation order
+//! of the whole texture, so its values are bit-identical to the whole texture's
+//! (`reconstruct_model11_rows`, tiled reconstruction).
 
 use btf_io::{Flow, Progress};
 use ndarray::{ArrayView2, ArrayViewMut2, ShapeBuilder};
@@ -141,15 +147,17 @@ pub(crate) fn blend_patches(
     out.fill(0.0);
 
     let positions = grid.positions();
+    let nx = grid.columns();
     let per_column = 4 * (p2 * s + k + p2 * n);
-    let batch = (batch_bytes / per_column.max(1)).clamp(1, positions);
+    let batch = (batch_bytes / per_column.max(1)).clamp(1, nx);
     let mut gathered = vec![0.0f32; p2 * s * batch];
     let mut coefs = vec![0.0f32; k * batch];
     let mut patches = vec![0.0f32; p2 * n * batch];
 
     let mut j0 = 0;
     while j0 < positions {
-        let bc = batch.min(positions - j0);
+        // Up to `batch` positions, never past the end of the current row of positions.
+        let bc = batch.min(nx - j0 % nx);
         gather(grid, src, s, j0, &mut gathered[..p2 * s * bc]);
         {
             let g = ArrayView2::from_shape((p2 * s, bc).f(), &gathered[..p2 * s * bc])

@@ -6,9 +6,10 @@ use btf_color::ModelChannel;
 use btf_io::{Btf, Limits, NoProgress, Sampling};
 use btf_model::{ChannelModel, LinearModel, ModelKind};
 use btf_recon::{
-    ChannelModels, CrossValidation, Error, Guard, Noise, PatchGrid, ReconParams, Reconstructor,
-    Solver, choose_model, cross_validate, evaluate, evaluate_with_projection, project_into,
-    projection_errors, reconstruct_material, relative_error,
+    ChannelModels, CrossValidation, Error, Guard, Noise, PatchGrid, ReconParams, ReconTile,
+    Reconstructor, Solver, TILE_MAGIC, assemble, choose_model, cross_validate, evaluate,
+    evaluate_with_projection, project_into, projection_errors, reconstruct_material,
+    reconstruct_material_rows, relative_error, tile_rows,
 };
 use ndarray::{Array1, Array2, ShapeBuilder};
 use proptest::prelude::*;
@@ -602,4 +603,195 @@ fn known_projection_errors_are_the_computed_ones() {
     assert_eq!(known.projection_error, direct);
     assert_eq!(known.reconstruction_error, eval.reconstruction_error);
     assert_eq!(rec2.data(), rec.data());
+}
+
+/// A material of varied positive RGB values on the hemisphere sampling.
+fn varied_btf(w: usize, h: usize, seed: u64) -> Btf {
+    let mut btf = constant_btf(w, h, [0.3, 0.4, 0.2]);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    for v in btf.data_mut() {
+        *v *= 0.5 + rng.random::<f32>();
+    }
+    btf
+}
+
+/// Cluster models of one kind (the `v_over_y` one centred, so the offset path is taken).
+fn cluster(kind: ModelKind, k: usize, seed: u64) -> Vec<ChannelModel> {
+    ModelChannel::ALL
+        .iter()
+        .enumerate()
+        .map(|(i, &c)| {
+            let m = random_model(kind, c, k, 0.9, true, seed + i as u64);
+            if i == 2 { with_random_mean(m, seed + 10) } else { m }
+        })
+        .collect()
+}
+
+/// Every band of rows, reconstructed alone, holds exactly the bits of those rows of the
+/// whole reconstruction: for ABTF (p = 3, bands thinner and thicker than a patch) and
+/// ABRDF models, the pseudo-inverse with the measured guard and cross-validated ridge
+/// (whose λ and bounds come from the whole measurement), batches smaller than a row of
+/// patch positions and the default, and bands computed on one thread against the whole on
+/// the default pool. The guard's counts of a partition add up to the whole's.
+#[test]
+fn bands_are_bit_identical_to_the_whole() {
+    let (w, h) = (7, 9);
+    let full = varied_btf(w, h, 5);
+    let pairs = random_pairs(8, 6);
+    let meas = btf_recon::Measurement::simulate(&full, &pairs, None).unwrap();
+    let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    for (kind, k) in [(ModelKind::Abtf { patch: 3 }, 20), (ModelKind::Abrdf, 6)] {
+        let models = cluster(kind, k, 300);
+        let refs: ChannelModels<'_> = [&models[0], &models[1], &models[2]];
+        let solvers = [
+            ReconParams::default(),
+            ReconParams { solver: Solver::RidgeCv(CrossValidation::default()), ..raw() },
+        ];
+        for base in solvers {
+            // A patch column of the ABTF case takes 4·(9·8 + 20 + 9·121) = 4724 bytes: 600
+            // bytes make batches of one column, 9448 of two (so a row of 5 positions is cut
+            // and, without the row rule, batches would straddle rows and reorder sums of
+            // three and more contributions), the default one batch per row.
+            for batch_bytes in [600, 9448, ReconParams::default().batch_bytes] {
+                let params = ReconParams { batch_bytes, ..base.clone() };
+                let (whole, report) =
+                    reconstruct_material(&refs, &meas, &params, &NoProgress).unwrap();
+                let row = w * whole.pairs();
+                for count in [1, 2, 4, 9] {
+                    let mut clamped = [0u64; 3];
+                    let mut negative = 0;
+                    for index in 0..count {
+                        let rows = tile_rows(h, index, count).unwrap();
+                        let (band, band_report) = one_thread
+                            .install(|| {
+                                reconstruct_material_rows(
+                                    &refs,
+                                    &meas,
+                                    rows.clone(),
+                                    &params,
+                                    &NoProgress,
+                                )
+                            })
+                            .unwrap();
+                        assert_eq!((band.width(), band.height()), (w, rows.len()));
+                        for c in 0..3 {
+                            let plane = whole.texels() * whole.pairs();
+                            let want = &whole.data()
+                                [c * plane + rows.start * row..c * plane + rows.end * row];
+                            let got =
+                                &band.data()[c * band.texels() * band.pairs()..][..want.len()];
+                            assert!(
+                                want.iter().zip(got).all(|(a, b)| a.to_bits() == b.to_bits()),
+                                "{kind:?} {:?} batch {batch_bytes}: band {index} of {count} \
+                                 differs in channel {c}",
+                                params.solver
+                            );
+                        }
+                        for (sum, n) in clamped.iter_mut().zip(band_report.guard.clamped) {
+                            *sum += n;
+                        }
+                        negative += band_report.guard.negative_rgb;
+                        assert_eq!(band_report.guard.bounds, report.guard.bounds);
+                    }
+                    assert_eq!(
+                        (clamped, negative),
+                        (report.guard.clamped, report.guard.negative_rgb)
+                    );
+                }
+            }
+        }
+    }
+    let models = cluster(ModelKind::Abtf { patch: 3 }, 20, 300);
+    let refs: ChannelModels<'_> = [&models[0], &models[1], &models[2]];
+    for bad in [0..0, 3..10, 9..9] {
+        let err = reconstruct_material_rows(&refs, &meas, bad.clone(), &raw(), &NoProgress);
+        assert!(matches!(err, Err(Error::InvalidParameter(_))), "{bad:?}: {err:?}");
+    }
+}
+
+/// Tiles written to files, given in any order, join into the whole reconstruction with
+/// the whole guard report; a missing tile, a repeated one, one of another reconstruction
+/// and damaged files are refused, each naming the file and what is wrong.
+#[test]
+fn tiles_assemble_into_the_whole_and_bad_sets_are_named() {
+    let (w, h) = (6, 7);
+    let full = varied_btf(w, h, 8);
+    let pairs = random_pairs(8, 9);
+    let meas = btf_recon::Measurement::simulate(&full, &pairs, None).unwrap();
+    let models = cluster(ModelKind::Abtf { patch: 3 }, 20, 310);
+    let refs: ChannelModels<'_> = [&models[0], &models[1], &models[2]];
+    let params = ReconParams::default();
+    let (whole, report) = reconstruct_material(&refs, &meas, &params, &NoProgress).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let run = serde_json::json!({ "model": "m", "pairs": pairs.len() });
+    let count = 3;
+    let paths: Vec<std::path::PathBuf> =
+        (0..count).map(|i| dir.path().join(format!("t{i}.tile"))).collect();
+    for (index, path) in paths.iter().enumerate() {
+        let rows = tile_rows(h, index, count).unwrap();
+        let (band, r) =
+            reconstruct_material_rows(&refs, &meas, rows, &params, &NoProgress).unwrap();
+        let tile = ReconTile::new(index, count, h, band, r.guard, run.clone()).unwrap();
+        tile.write(path).unwrap();
+        let back = ReconTile::read(path, &Limits::default()).unwrap();
+        assert_eq!(back.header(), tile.header());
+        assert_eq!(back.band().data(), tile.band().data());
+    }
+    let shuffled = vec![paths[2].clone(), paths[0].clone(), paths[1].clone()];
+    let joined = assemble(&shuffled, &Limits::default(), &NoProgress).unwrap();
+    assert_eq!(joined.btf.data(), whole.data());
+    assert_eq!(joined.guard, report.guard);
+    assert_eq!(joined.run, run);
+
+    let message =
+        |tiles: &[std::path::PathBuf]| match assemble(tiles, &Limits::default(), &NoProgress) {
+            Err(e @ Error::Tile { .. }) => e.to_string(),
+            other => panic!("expected a tile error, got {other:?}"),
+        };
+    let missing = message(&[paths[0].clone(), paths[2].clone()]);
+    assert!(missing.contains("tile 1 of 3 (rows 2..4) is missing"), "{missing}");
+    let twice = message(&[paths[0].clone(), paths[1].clone(), paths[1].clone(), paths[2].clone()]);
+    assert!(
+        twice.contains("t1.tile: is tile 1 of 3, as") && twice.ends_with("t1.tile is"),
+        "{twice}"
+    );
+
+    // A tile of another run (another sample set) at the same place.
+    let foreign = dir.path().join("foreign.tile");
+    let rows = tile_rows(h, 1, count).unwrap();
+    let (band, r) = reconstruct_material_rows(&refs, &meas, rows, &params, &NoProgress).unwrap();
+    let other_run = serde_json::json!({ "model": "m", "pairs": 9 });
+    ReconTile::new(1, count, h, band, r.guard, other_run).unwrap().write(&foreign).unwrap();
+    let text = message(&[paths[0].clone(), foreign.clone(), paths[2].clone()]);
+    assert!(
+        text.contains("foreign.tile: belongs to another reconstruction")
+            && text.contains("model, sample set"),
+        "{text}"
+    );
+
+    // Damaged files: truncated, a wrong magic, a header describing other rows.
+    let bytes = std::fs::read(&paths[1]).unwrap();
+    let cut = dir.path().join("cut.tile");
+    std::fs::write(&cut, &bytes[..bytes.len() - 4]).unwrap();
+    let text = message(&[paths[0].clone(), cut.clone(), paths[2].clone()]);
+    assert!(text.contains("cut.tile: is") && text.contains("bytes long"), "{text}");
+    let junk = dir.path().join("junk.tile");
+    std::fs::write(&junk, b"not a tile at all, just text").unwrap();
+    assert!(message(&[junk]).contains("junk.tile: is not a tile file"));
+    let mut shifted = ReconTile::read(&paths[1], &Limits::default()).unwrap().header().clone();
+    shifted.rows = [3, 5];
+    let header = serde_json::to_vec(&shifted).unwrap();
+    let mut forged = TILE_MAGIC.to_vec();
+    forged.extend((header.len() as u64).to_le_bytes());
+    forged.extend(&header);
+    forged.extend(vec![
+        0u8;
+        bytes.len()
+            - 16
+            - (u64::from_le_bytes(bytes[8..16].try_into().unwrap()) as usize)
+    ]);
+    let forged_path = dir.path().join("forged.tile");
+    std::fs::write(&forged_path, forged).unwrap();
+    let text = message(&[forged_path]);
+    assert!(text.contains("holds rows 3..5, expected 2..4"), "{text}");
 }

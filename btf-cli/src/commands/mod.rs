@@ -3,6 +3,7 @@
 //! helpers live here.
 
 pub mod abrdf;
+pub mod assemble;
 pub mod convert;
 pub mod demo;
 pub mod eval;

@@ -1,5 +1,6 @@
 //! `btf reconstruct --model MODEL|--models DIR --samples SAMPLES.json --measurements DIR
-//! [--ridge auto|λ] -o OUT.btf`: a full BTF from a lab's sparse measurement.
+//! [--ridge auto|λ] [--tile I --tiles N] -o OUT`: a full BTF from a lab's sparse
+//! measurement, or one band of its texel rows as a tile for `btf assemble`.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -9,7 +10,8 @@ use btf_io::{Format, Limits, WriteOptions};
 use btf_model::{ClusterModel, LinearModel, ModelInfo};
 use btf_recon::{
     ChannelModels, CrossValidation, DEFAULT_BATCH_BYTES, DEFAULT_DIRECTION_TOLERANCE_DEG,
-    Measurement, ReconParams, Solver, choose_model, reconstruct_material,
+    Measurement, ReconParams, ReconTile, Solver, choose_model, reconstruct_material_rows,
+    tile_rows,
 };
 use btf_sampling::SampleSetFile;
 
@@ -67,7 +69,14 @@ pub fn channel_refs(model: &ClusterModel) -> ChannelModels<'_> {
     is bounded by the range of the model's training materials (luminance up to ×2,\n\
     chromaticity ±10 % of its span) and negative RGB is set to 0; the bounds and counts\n\
     go into the output's metadata, --raw keeps the unbounded solution. The output format\n\
-    follows OUT's extension (.bdi → BDI, .btf → DFMF) unless --format is given."
+    follows OUT's extension (.bdi → BDI, .btf → DFMF) unless --format is given.\n\n\
+    Split across jobs: --tile I --tiles N reconstructs only the I-th of N bands of texel\n\
+    rows (0-based) into OUT.tile; `btf assemble` joins the N tiles into the file the\n\
+    one-process run writes, byte for byte (on machines of one kind, with one build).\n\
+    Every tile job reads the whole measurement (cross-validation and --models use all of it):\n  \
+    btf reconstruct --model m.safetensors --samples s.json --measurements measured/ \\\n      \
+    --tile 0 --tiles 4 -o rec-0.tile\n  \
+    btf assemble rec-0.tile rec-1.tile rec-2.tile rec-3.tile -o rec.btf"
 )]
 pub struct Args {
     /// The cluster model file.
@@ -101,13 +110,22 @@ pub struct Args {
     /// model's training range (and sets negative RGB to 0).
     #[arg(long)]
     pub raw: bool,
+    /// Reconstruct only band I (0-based) of the --tiles bands of texel rows, into a tile.
+    #[arg(long, value_name = "I", requires = "tiles")]
+    pub tile: Option<usize>,
+    /// Bands of texel rows the texture is split into for --tile (1 to its height).
+    #[arg(long, value_name = "N", requires = "tile")]
+    pub tiles: Option<usize>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
-    /// The reconstructed BTF.
+    /// The reconstructed BTF (with --tile: the tile, OUT.tile).
     #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
 }
+
+/// The extension of tile files.
+pub const TILE_EXTENSION: &str = "tile";
 
 /// The output format from `--format` or the extension.
 pub fn output_format(format: Option<&str>, path: &Path) -> anyhow::Result<Format> {
@@ -126,15 +144,19 @@ pub fn output_format(format: Option<&str>, path: &Path) -> anyhow::Result<Format
     }
 }
 
-/// Records how the BTF was made in its metadata (the file's XML block): the model, the
-/// pair count and the guard with its bounds and counts.
-fn record_reconstruction(
+/// The model's file name as the output's metadata records it.
+fn model_name(model: &Path) -> String {
+    model.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+}
+
+/// Records how the BTF was made in its metadata (the file's XML block): the model's file
+/// name, the pair count and the guard with its bounds and counts.
+pub fn record_reconstruction(
     btf: &mut btf_io::Btf,
-    model: &Path,
+    name: &str,
     pairs: usize,
     guard: &btf_recon::GuardReport,
 ) {
-    let name = model.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
     let bounds = guard.bounds.map_or_else(String::new, |b| {
         format!(
             " log_y=\"{} {}\" u_over_y=\"{} {}\" v_over_y=\"{} {}\"",
@@ -183,7 +205,22 @@ fn model_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
 
 /// Runs `btf reconstruct`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let format = output_format(args.format.as_deref(), &args.output)?;
+    let tiled = args.tile.zip(args.tiles);
+    let format = if tiled.is_some() {
+        super::check_extension(&args.output, "a tile", &[TILE_EXTENSION])?;
+        if args.format.is_some() || args.components.is_some() {
+            bail!("--format and --components belong to `btf assemble` when reconstructing tiles");
+        }
+        None
+    } else {
+        if args.output.extension().is_some_and(|e| e == TILE_EXTENSION) {
+            bail!(
+                "{}: refused: a .tile file is written with --tile I --tiles N",
+                args.output.display()
+            );
+        }
+        Some(output_format(args.format.as_deref(), &args.output)?)
+    };
     let files = match (&args.model, &args.models) {
         (Some(m), _) => vec![m.clone()],
         (None, Some(dir)) => model_files(dir)?,
@@ -258,11 +295,50 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         batch_bytes: DEFAULT_BATCH_BYTES,
         guard: super::guard_for(&models[chosen], &files[chosen], args.raw),
     };
+    let rows = match tiled {
+        Some((index, count)) => tile_rows(measured.height(), index, count)
+            .with_context(|| format!("--tile {index} --tiles {count}"))?,
+        None => 0..measured.height(),
+    };
     let bars = Bars::new();
-    let (mut btf, report) =
-        reconstruct_material(&channel_refs(&models[chosen]), &measured, &params, &bars)?;
+    let (mut btf, report) = reconstruct_material_rows(
+        &channel_refs(&models[chosen]),
+        &measured,
+        rows.clone(),
+        &params,
+        &bars,
+    )?;
     let seconds = start.elapsed().as_secs_f64();
-    record_reconstruction(&mut btf, &files[chosen], pairs.len(), &report.guard);
+    if let Some((index, count)) = tiled {
+        let run = run_description(&args, &files[chosen], pairs.len(), &params.solver)?;
+        let height = measured.height();
+        let summary = serde_json::json!({
+            "output": args.output.display().to_string(),
+            "tile": index,
+            "tiles": count,
+            "rows": [rows.start, rows.end],
+            "width": btf.width(),
+            "height": height,
+            "model": files[chosen].display().to_string(),
+            "pairs": pairs.len(),
+            "seconds": seconds,
+            "guard": report.guard,
+        });
+        ReconTile::new(index, count, height, btf, report.guard, run)?
+            .write(&args.output)
+            .with_context(|| format!("writing {}", args.output.display()))?;
+        if args.json {
+            return emit_json(&summary);
+        }
+        return emit(&format!(
+            "wrote tile {index} of {count} (texel rows {}..{} of {height}) to {} in {seconds:.2} s\n",
+            rows.start,
+            rows.end,
+            args.output.display()
+        ));
+    }
+    let format = format.expect("a format unless tiled");
+    record_reconstruction(&mut btf, &model_name(&files[chosen]), pairs.len(), &report.guard);
     btf_io::write_with(
         &args.output,
         &btf,
@@ -327,4 +403,28 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ));
     }
     emit(&text)
+}
+
+/// What a tile's values depend on, so that `btf assemble` joins only tiles of one
+/// reconstruction: the chosen model, sample set and measurement (each by
+/// [`btf_io::file_fingerprint`]; the measurement by its manifest), the solver and the
+/// guard. `model_name` and `pairs` are also what the assembled file's metadata records.
+fn run_description(
+    args: &Args,
+    model: &Path,
+    pairs: usize,
+    solver: &Solver,
+) -> anyhow::Result<serde_json::Value> {
+    let manifest = args.measurements.join(btf_io::MANIFEST_FILE);
+    Ok(serde_json::json!({
+        "model_name": model_name(model),
+        "pairs": pairs,
+        "model": btf_io::file_fingerprint(model)?,
+        "samples": btf_io::file_fingerprint(&args.samples)?,
+        "measurements": btf_io::file_fingerprint(&manifest)?,
+        "tolerance_deg": args.tolerance,
+        "solver": format!("{solver:?}"),
+        "raw": args.raw,
+        "tool": concat!("btf ", env!("CARGO_PKG_VERSION")),
+    }))
 }
