@@ -556,8 +556,14 @@ impl Selection {
 /// slower (measured on this machine's AVX-512 Xeon: 70 M `exp` in 30 s instead of 0.4 s;
 /// plain arithmetic is unaffected), consistent with upper vector-register state left dirty
 /// by the AVX-512 kernels, which penalises the SSE code in libm. New threads start clean.
+/// Below [`PARALLEL_MIN_VALUES`] the work runs on the calling thread: a thread costs more
+/// than the values take.
 fn per_part<T: Send>(data: &mut [T], f: impl Fn(&mut [T]) + Sync) {
-    let parts = rayon::current_num_threads().max(1);
+    let parts = parts_for(data.len());
+    if parts == 1 {
+        f(data);
+        return;
+    }
     let len = data.len().div_ceil(parts).max(1);
     std::thread::scope(|scope| {
         for part in data.chunks_mut(len) {
@@ -565,6 +571,14 @@ fn per_part<T: Send>(data: &mut [T], f: impl Fn(&mut [T]) + Sync) {
             scope.spawn(move || f(part));
         }
     });
+}
+
+/// Values below which a decode step is not split across threads.
+const PARALLEL_MIN_VALUES: usize = 1 << 16;
+
+/// Parts to split `len` values into: one per thread of the pool, or 1 for small data.
+fn parts_for(len: usize) -> usize {
+    if len < PARALLEL_MIN_VALUES { 1 } else { rayon::current_num_threads().max(1) }
 }
 
 fn apply_color_model(btf: &mut Btf, model: &ColorModel) {
@@ -575,18 +589,24 @@ fn apply_color_model(btf: &mut Btf, model: &ColorModel) {
             let plane = btf.texels() * btf.pairs();
             let (a, rest) = btf.data_mut().split_at_mut(plane);
             let (b, c) = rest.split_at_mut(plane);
-            // One part per thread of the three planes, zipped.
-            let parts = rayon::current_num_threads().max(1);
+            let decode = |a: &mut [f32], b: &mut [f32], c: &mut [f32]| {
+                let mut out = [0f32; 3];
+                for ((x, y), z) in a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut()) {
+                    model.decode(&[*x, *y, *z], &mut out);
+                    (*x, *y, *z) = (out[0], out[1], out[2]);
+                }
+            };
+            // One part per thread of the three planes, zipped (see per_part).
+            let parts = parts_for(plane);
+            if parts == 1 {
+                decode(a, b, c);
+                return;
+            }
             let len = plane.div_ceil(parts).max(1);
             std::thread::scope(|scope| {
                 for ((a, b), c) in a.chunks_mut(len).zip(b.chunks_mut(len)).zip(c.chunks_mut(len)) {
-                    scope.spawn(move || {
-                        let mut out = [0f32; 3];
-                        for ((x, y), z) in a.iter_mut().zip(b.iter_mut()).zip(c.iter_mut()) {
-                            model.decode(&[*x, *y, *z], &mut out);
-                            (*x, *y, *z) = (out[0], out[1], out[2]);
-                        }
-                    });
+                    let decode = &decode;
+                    scope.spawn(move || decode(a, b, c));
                 }
             });
         }
