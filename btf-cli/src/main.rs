@@ -84,6 +84,8 @@ enum Command {
     Reconstruct(commands::reconstruct::Args),
     /// Join the tiles of a split reconstruction into one BTF file.
     Assemble(commands::assemble::Args),
+    /// Write SLURM job scripts that run a fit or a reconstruction split across tasks.
+    SlurmScript(commands::slurm_script::Args),
     /// Simulate, reconstruct and report projection and reconstruction errors.
     Eval(commands::eval::Args),
 }
@@ -154,12 +156,17 @@ fn main() -> ExitCode {
         Command::Measure(args) => commands::measure::run(args),
         Command::Reconstruct(args) => commands::reconstruct::run(args),
         Command::Assemble(args) => commands::assemble::run(args),
+        Command::SlurmScript(args) => commands::slurm_script::run(args),
         Command::Eval(args) => commands::eval::run(args),
         Command::Synth(args) => commands::synth::run(args),
         Command::Sheet(args) => commands::sheet::run(args),
         Command::Sample(args) => commands::sample::run(args),
         Command::PlotSamples(args) => commands::plot_samples::run(args),
     };
+    if let Some(mib) = peak_memory_mib() {
+        // What a job's memory request must cover (`btf slurm-script` estimates it).
+        log::info!("peak memory {mib} MiB");
+    }
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
@@ -168,6 +175,14 @@ fn main() -> ExitCode {
             ExitCode::from(RUNTIME_FAILURE)
         }
     }
+}
+
+/// The process's peak resident memory (`VmHWM`), where the system reports it.
+fn peak_memory_mib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024)
 }
 
 /// The error and its causes joined by `: `, each said once: library errors often include

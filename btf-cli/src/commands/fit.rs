@@ -129,7 +129,7 @@ fn parse_members(s: &str) -> Result<Members, String> {
 }
 
 /// BTF files of a folder (sorted), or the given files.
-fn input_files(from: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+pub(crate) fn input_files(from: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
     if let [dir] = from
         && dir.is_dir()
     {
@@ -144,7 +144,7 @@ fn input_files(from: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
     Ok(from.to_vec())
 }
 
-fn source(args: &Args) -> anyhow::Result<Box<dyn MaterialSource>> {
+pub(crate) fn source(args: &Args) -> anyhow::Result<Box<dyn MaterialSource>> {
     if !args.from.is_empty() {
         return Ok(Box::new(FileSource::new(input_files(&args.from)?, ReadOptions::default())));
     }
@@ -167,7 +167,7 @@ fn source(args: &Args) -> anyhow::Result<Box<dyn MaterialSource>> {
     )))
 }
 
-fn params(args: &Args) -> anyhow::Result<ClusterFitParams> {
+pub(crate) fn params(args: &Args) -> anyhow::Result<ClusterFitParams> {
     let kind = match args.kind.as_str() {
         "abrdf" => ModelKind::Abrdf,
         _ => ModelKind::Abtf { patch: args.patch },

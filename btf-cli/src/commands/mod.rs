@@ -18,6 +18,7 @@ pub mod reconstruct;
 pub mod render;
 pub mod sample;
 pub mod sheet;
+pub mod slurm_script;
 pub mod synth;
 pub mod texture;
 
