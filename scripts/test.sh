@@ -2,8 +2,8 @@
 # The project's test command (README): every test, doc test and example of the workspace,
 # with benches run once each in test mode so they cannot rot.
 # Then the README's two commands as a new user runs them, one after the other in one clone
-# (scripts/new-user.sh). Tests that need an outside tool (the btf-extractor interop check)
-# install it themselves through scripts/ on first use.
+# (scripts/new-user.sh), and the SLURM run (`cargo xtask slurm`). What a test needs from
+# outside (btf-extractor for the interop check, SLURM) is installed by scripts/ on first use.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-2}" RAYON_NUM_THREADS="${RAYON_NUM_THREADS:-2}"
@@ -11,3 +11,6 @@ cargo test --workspace --all-targets
 cargo test --workspace --doc
 # What a new user does in one clone: the demo twice (it resumes), then cargo again.
 ./scripts/new-user.sh
+# The sharded fit and the tiled reconstruction on a real one-node SLURM cluster
+# (scripts/slurm.sh installs and starts it, the run stops it).
+cargo xtask slurm

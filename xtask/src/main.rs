@@ -7,6 +7,7 @@ use std::process::Command;
 
 use anyhow::{Context, Result, bail};
 
+mod slurm;
 mod strategies;
 
 const TASKS: &[(&str, &str)] = &[
@@ -18,6 +19,10 @@ const TASKS: &[(&str, &str)] = &[
     (
         "paper [--preset quick|medium|paper] [--classes a,b] [--seed S] [--no-sweeps] [--out DIR]",
         "the paper's experiment as a reproducible run into docs/results/<preset>/ (resumes from the classes there)",
+    ),
+    (
+        "slurm [--release]",
+        "the sharded fit and the tiled reconstruction on a one-node SLURM cluster (scripts/slurm.sh), checked against one process",
     ),
     (
         "strategies [--class gravel] [--budgets 342,685,1369,2738] [--strategies random,product,greedy,alg1] [--steps N]",
@@ -48,6 +53,7 @@ fn run() -> Result<()> {
         }
         Some("bench") => bench(&root, &args[1..]),
         Some("paper") => paper(&root, &args[1..]),
+        Some("slurm") => slurm::run(&root, &args[1..]),
         Some("strategies") => strategies::run(&root, &args[1..]),
         Some("ci") => {
             let status =
