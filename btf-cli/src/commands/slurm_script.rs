@@ -68,8 +68,8 @@ enum Split {
 }
 
 /// Memory of the program itself (binary, thread stacks, allocator slack) on top of the
-/// matrices, and the factor of headroom over the estimate.
-const BASE_BYTES: u64 = 512 << 20;
+/// matrices (a small run peaks at 15 MiB), and the factor of headroom over the estimate.
+const BASE_BYTES: u64 = 128 << 20;
 const HEADROOM: f64 = 1.25;
 
 /// One job script: its file name, SLURM name, array size (if an array), memory, command.
@@ -191,17 +191,22 @@ fn fit_steps(a: &fit::Args) -> anyhow::Result<(Step, Step)> {
     let n = (lights * views) as u64;
     let p2 = params.kind.texels_per_column() as u64;
     let rows = p2 * n;
-    let k = *params.components.iter().max().expect("three channels") as u64;
-    let sketch = k + btf_model::RandomizedSvdParams::default().oversample as u64;
+    // A material gives at most as many components as its matrix has columns (its texels,
+    // or its non-overlapping patches).
+    let columns = texels as u64 / p2;
+    let k = (*params.components.iter().max().expect("three channels") as u64).min(columns);
+    let sketch =
+        (k + btf_model::RandomizedSvdParams::default().oversample as u64).min(columns.max(1));
     let material = 12 * texels as u64 * n; // three f32 channels
     // The material, one channel's data matrix (a copy for ABTF patches), the randomized
     // SVD's sketch and orthonormalisation (f32 and f64 copies, 24 bytes per entry) and the
     // checkpoint's basis.
     let channel = if matches!(params.kind, ModelKind::Abtf { .. }) { material / 3 } else { 0 };
     let fit_bytes = material + channel + 24 * rows * sketch + 4 * rows * k;
-    // The merge: two bases of `keep` columns side by side, in f32 and as an f64 copy
-    // orthonormalised in place (16 bytes per entry), and the two inputs.
-    let keep = params.keep as u64;
+    // The merge: two bases of up to `keep` columns (fewer when the materials give fewer)
+    // side by side, in f32 and as an f64 copy orthonormalised in place (16 bytes per
+    // entry), and the two inputs.
+    let keep = (params.keep as u64).min(materials as u64 * k);
     let merge_bytes = 16 * rows * 2 * keep + 8 * rows * keep;
     let mut fit_cmd = fit_arguments(a, checkpoints)?;
     fit_cmd.push("--material".into());
@@ -317,10 +322,10 @@ fn reconstruct_steps(
         + 12 * band * w * n
         + 4 * (band + 2 * (p - 1)) * w * n
         + btf_recon::DEFAULT_BATCH_BYTES as u64;
-    // The whole texture, and the writer's factorisation of one channel (DFMF) or its f16
-    // copy (BDI).
+    // The whole texture, and the writer's work on it: the DFMF writer's colour-model copy
+    // and factorisation took 4 times the texture at 24×24 texels on ubo81 (238 MiB peak).
     let whole = 12 * w * h * n;
-    let assemble_bytes = whole + whole;
+    let assemble_bytes = 5 * whole;
     let stem =
         a.output.file_stem().map_or_else(|| "rec".into(), |s| s.to_string_lossy().into_owned());
     let tile_dir = dir.join("tiles");
@@ -381,7 +386,7 @@ fn reconstruct_steps(
             array: None,
             mem_bytes: with_headroom(assemble_bytes),
             command: asm.join(" "),
-            memory_note: format!("the {w}×{h} texture at {n} pairs, twice"),
+            memory_note: format!("the {w}×{h} texture at {n} pairs and the writer's factorisation"),
         },
     ))
 }
