@@ -16,7 +16,7 @@ mod progress;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 
 /// Measure a material's BTF sparsely and reconstruct the rest; inspect and convert BTF files.
 #[derive(Debug, Parser)]
@@ -86,6 +86,10 @@ enum Command {
     Assemble(commands::assemble::Args),
     /// Write SLURM job scripts that run a fit or a reconstruction split across tasks.
     SlurmScript(commands::slurm_script::Args),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions(commands::docs::CompletionArgs),
+    /// Write man pages for btf and every command.
+    Man(commands::docs::ManArgs),
     /// Simulate, reconstruct and report projection and reconstruction errors.
     Eval(commands::eval::Args),
 }
@@ -157,6 +161,8 @@ fn main() -> ExitCode {
         Command::Reconstruct(args) => commands::reconstruct::run(args),
         Command::Assemble(args) => commands::assemble::run(args),
         Command::SlurmScript(args) => commands::slurm_script::run(args),
+        Command::Completions(args) => commands::docs::completions(args, Cli::command()),
+        Command::Man(args) => commands::docs::man(args, Cli::command()),
         Command::Eval(args) => commands::eval::run(args),
         Command::Synth(args) => commands::synth::run(args),
         Command::Sheet(args) => commands::sheet::run(args),

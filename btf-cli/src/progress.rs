@@ -55,8 +55,17 @@ impl Bars {
 }
 
 fn minutes(d: Duration) -> String {
-    let s = d.as_secs();
-    format!("{} min {:02} s", s / 60, s % 60)
+    duration_text(d.as_secs_f64())
+}
+
+/// Seconds as people read a duration: `1 h 05 min`, `4 min 07 s`.
+pub fn duration_text(seconds: f64) -> String {
+    let s = seconds.max(0.0).round() as u64;
+    if s >= 3600 {
+        format!("{} h {:02} min", s / 3600, s % 3600 / 60)
+    } else {
+        format!("{} min {:02} s", s / 60, s % 60)
+    }
 }
 
 impl Progress for Bars {

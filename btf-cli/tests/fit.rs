@@ -36,7 +36,8 @@ fn sharded_fit_writes_the_same_model_and_model_info_reads_it() {
     let summary = ok(&args(&["-o", &single]));
     assert!(summary.contains("ABTF 3×3 model of 3 materials, 12, 12, 12 components"), "{summary}");
     for i in ["2", "0", "1"] {
-        assert_eq!(ok(&args(&["--checkpoints", &ck, "--material", i])), "", "a job prints nothing");
+        let line = ok(&args(&["--checkpoints", &ck, "--material", i]));
+        assert!(line.contains(&format!("material {i} of 3, checkpoints in {ck}")), "{line}");
     }
     assert_eq!(std::fs::read_dir(&ck).unwrap().count(), 9);
     ok(&["fit", "--merge", &ck, "-o", &sharded]);
@@ -50,12 +51,10 @@ fn sharded_fit_writes_the_same_model_and_model_info_reads_it() {
         serde_json::from_str(&ok(&["model-info", &sharded, "--json"])).unwrap();
     assert_eq!(json["kind"], "abtf");
     assert_eq!(json["patch"], 3);
-    assert_eq!(
-        json["components"],
-        serde_json::json!({"log_y": 12, "u_over_y": 12, "v_over_y": 12})
-    );
+    assert_eq!(json["channels"], serde_json::json!(["log_y", "u_over_y", "v_over_y"]));
+    assert_eq!(json["components"], serde_json::json!([12, 12, 12]));
     assert_eq!(json["materials"], serde_json::json!(["gravel01", "gravel02", "gravel03"]));
-    assert_eq!(json["samples"], 27, "3 materials × 3×3 non-overlapping patches");
+    assert_eq!(json["columns"], 27, "3 materials × 3×3 non-overlapping patches");
     let (l, pairs) = (json["lights"].as_u64().unwrap(), json["pairs"].as_u64().unwrap());
     assert_eq!(pairs, l * json["views"].as_u64().unwrap());
     assert_eq!(json["rows"].as_u64().unwrap(), 9 * pairs);
@@ -72,11 +71,11 @@ fn sharded_fit_writes_the_same_model_and_model_info_reads_it() {
     ok(&["fit", "--merge", &ck, "--keep", "5", "-o", &sharded]);
     let json: serde_json::Value =
         serde_json::from_str(&ok(&["model-info", &sharded, "--json"])).unwrap();
-    assert_eq!(json["components"]["log_y"], 5);
+    assert_eq!(json["components"][0], 5);
     ok(&args(&["--kind", "abrdf", "-o", &single]));
     let json: serde_json::Value =
         serde_json::from_str(&ok(&["model-info", &single, "--json"])).unwrap();
-    assert_eq!((json["kind"].as_str(), json["samples"].as_u64()), (Some("abrdf"), Some(3 * 81)));
+    assert_eq!((json["kind"].as_str(), json["columns"].as_u64()), (Some("abrdf"), Some(3 * 81)));
     for bad in [
         vec!["fit", "--merge", dir.path().to_str().unwrap(), "-o", &single],
         args(&["--material", "3", "--checkpoints", &ck]),

@@ -34,7 +34,7 @@ fn fit(members: &str, k: &str, output: &str) {
 }
 
 fn projection(model: &str, material: &str) -> serde_json::Value {
-    serde_json::from_str(&ok(&["project", model, material, "--json"])).unwrap()
+    serde_json::from_str(&ok(&["project", "--model", model, material, "--json"])).unwrap()
 }
 
 /// The log-Y projection error computed here from the files, without btf-recon.
@@ -139,7 +139,7 @@ fn project_merge_and_fit_material() {
     for bad in [
         vec!["fit-material", "--class", "gravel", "-o", single.as_str()],
         vec!["merge", a.as_str(), ck.as_str(), "-o", merged.as_str()],
-        vec!["project", a.as_str(), d("missing.bdi").leak()],
+        vec!["project", "--model", a.as_str(), d("missing.bdi").leak()],
     ] {
         let out = btf(&bad);
         let err = String::from_utf8_lossy(&out.stderr);

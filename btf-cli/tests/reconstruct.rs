@@ -120,7 +120,7 @@ fn measure_reconstruct_eval() {
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert!(v["model"].as_str().unwrap().ends_with("leather.safetensors"), "{v}");
     assert_eq!(v["model_scores"].as_array().unwrap().len(), 2);
-    assert!(v["channels"][0]["solve"]["relative_lambda"].is_number(), "{v}");
+    assert!(v["solves"][0]["solve"]["relative_lambda"].is_number(), "{v}");
 
     let err_png = p(d, "err.png");
     let json = ok(&[

@@ -50,11 +50,13 @@ impl Format {
         [Format::Bdi, Format::Dfmf, Format::Fmf, Format::Pvf].into_iter().find(|f| f.name() == name)
     }
 
-    /// The format a file name's extension implies for writing: `.bdi` → BDI, `.btf` → DFMF.
+    /// The format a file name's extension implies for writing: `.bdi` → BDI, `.btf` → DFMF,
+    /// `.fmf` → FMF.
     pub fn from_extension(path: &Path) -> Option<Self> {
         match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
             "bdi" => Some(Format::Bdi),
             "btf" => Some(Format::Dfmf),
+            "fmf" => Some(Format::Fmf),
             _ => None,
         }
     }

@@ -45,7 +45,9 @@ impl Default for ReconParams {
 /// What a reconstruction did: per channel the factorisation, and what the guard changed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReconReport {
-    /// Per colour-model-11 channel: rank, condition, λ.
+    /// Per colour-model-11 channel: rank, condition, λ (`solves` in JSON, where
+    /// `channels` names channels).
+    #[serde(rename = "solves")]
     pub channels: Vec<ChannelReport>,
     /// The bounds applied and how many values they changed.
     pub guard: GuardReport,
@@ -324,7 +326,8 @@ pub struct Evaluation {
     /// Wall time of the reconstruction (colour transform, factorisations, patch
     /// products, inverse colour transform), without simulation, projection and errors.
     pub seconds: f64,
-    /// Per channel: rank, condition, λ.
+    /// Per channel: rank, condition, λ (`solves` in JSON, where `channels` names channels).
+    #[serde(rename = "solves")]
     pub channels: Vec<ChannelReport>,
 }
 

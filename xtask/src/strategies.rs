@@ -134,7 +134,7 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
         )?;
     }
     let info: Value = serde_json::from_str(&btf(root, &["model-info", &model, "--json"])?)?;
-    let k = info["components"]["log_y"].as_u64().unwrap_or(0) as usize;
+    let k = info["components"][0].as_u64().unwrap_or(0) as usize;
     let patch = info["patch"].as_u64().unwrap_or(1) as usize;
     let least = k.div_ceil(patch * patch);
 

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use btf_io::{Crop, Format, ReadOptions, WriteOptions};
 
-use super::{emit, parse_crop};
+use super::parse_crop;
 use crate::progress::Bars;
 
 /// Output formats of `convert`.
@@ -37,8 +37,19 @@ pub enum OutFormat {
 pub struct Args {
     /// The input file.
     pub input: PathBuf,
-    /// The output file (or folder, for exr-dir).
-    pub output: PathBuf,
+    /// The output file (or folder, for exr-dir); or give it with -o.
+    #[arg(
+        value_name = "OUT",
+        required_unless_present = "output_flag",
+        conflicts_with = "output_flag"
+    )]
+    pub output_arg: Option<PathBuf>,
+    /// The output file (or folder, for exr-dir), as every command takes it.
+    #[arg(short = 'o', long = "output", value_name = "OUT")]
+    pub output_flag: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
     /// Output format (default: from OUT's extension).
     #[arg(long, value_enum)]
     pub format: Option<OutFormat>,
@@ -50,6 +61,13 @@ pub struct Args {
     pub components: Option<u64>,
 }
 
+impl Args {
+    /// The output, given as OUT or with -o.
+    fn output(&self) -> &Path {
+        self.output_flag.as_deref().or(self.output_arg.as_deref()).expect("clap requires one")
+    }
+}
+
 fn format_from_extension(path: &Path) -> anyhow::Result<OutFormat> {
     if path.is_dir() {
         return Ok(OutFormat::ExrDir);
@@ -57,6 +75,7 @@ fn format_from_extension(path: &Path) -> anyhow::Result<OutFormat> {
     match Format::from_extension(path) {
         Some(Format::Bdi) => Ok(OutFormat::Bdi),
         Some(Format::Dfmf) => Ok(OutFormat::Dfmf),
+        Some(Format::Fmf) => Ok(OutFormat::Fmf),
         _ => bail!(
             "cannot tell the output format from {:?}; use --format bdi|dfmf|fmf|exr-dir",
             path.display().to_string()
@@ -68,12 +87,13 @@ fn format_from_extension(path: &Path) -> anyhow::Result<OutFormat> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let format = match args.format {
         Some(f) => f,
-        None => format_from_extension(&args.output)?,
+        None => format_from_extension(args.output())?,
     };
     let components = args.components.map(|k| usize::try_from(k).unwrap_or(usize::MAX));
     let bars = Bars::new();
     let options = ReadOptions { crop: args.crop, components, ..ReadOptions::default() };
-    let btf = read_input(&args.input, &options, &bars)?;
+    let btf = super::read_btf(&args.input, &options, &bars)
+        .with_context(|| format!("reading {}", args.input.display()))?;
     log::info!(
         "read {}: {}×{} texels, {} channels, {}×{} directions",
         args.input.display(),
@@ -89,46 +109,49 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         OutFormat::Fmf => Format::Fmf,
         OutFormat::ExrDir => return write_exr_dir(&args, &btf),
     };
-    btf_io::write_with(&args.output, &btf, &WriteOptions { format, components }, &bars)
+    btf_io::write_with(args.output(), &btf, &WriteOptions { format, components }, &bars)
         .with_context(|| format!("converting {}", args.input.display()))?;
-    emit(&format!(
-        "wrote {} ({format}, {}×{} texels, {} channels, {}×{} directions{})\n",
-        args.output.display(),
-        btf.width(),
-        btf.height(),
-        btf.channel_count(),
-        btf.lights().len(),
-        btf.views().len(),
-        components
-            .filter(|_| matches!(format, Format::Dfmf | Format::Fmf))
-            .map(|k| format!(", at most {k} components"))
-            .unwrap_or_default()
-    ))
+    let value = converted_json(&args, format.name(), &btf, components);
+    super::report(
+        args.json,
+        &format!(
+            "wrote {} ({format}, {}×{} texels, {} channels, {}×{} directions{})\n",
+            args.output().display(),
+            btf.width(),
+            btf.height(),
+            btf.channel_count(),
+            btf.lights().len(),
+            btf.views().len(),
+            components
+                .filter(|_| matches!(format, Format::Dfmf | Format::Fmf))
+                .map(|k| format!(", at most {k} components"))
+                .unwrap_or_default()
+        ),
+        value,
+    )
+}
+
+/// What `--json` prints for a conversion.
+fn converted_json(
+    args: &Args,
+    format: &str,
+    btf: &btf_io::Btf,
+    components: Option<usize>,
+) -> serde_json::Value {
+    serde_json::json!({
+        "file": args.input.display().to_string(),
+        "output": args.output().display().to_string(),
+        "format": format,
+        "width": btf.width(),
+        "height": btf.height(),
+        "channels": btf.channel_names(),
+        "lights": btf.lights().len(),
+        "views": btf.views().len(),
+        "max_components": components,
+    })
 }
 
 /// Reads IN: an exr-dir folder, a UBO2003/ATRIUM zip (by its signature), or a Bonn file.
-fn read_input(input: &Path, options: &ReadOptions, bars: &Bars) -> anyhow::Result<btf_io::Btf> {
-    if input.is_dir() {
-        let btf = btf_io::read_exr_dir_btf(input, &options.limits)?;
-        return Ok(match options.crop {
-            Some(c) => btf.crop(c.x, c.y, c.width, c.height)?,
-            None => btf,
-        });
-    }
-    let mut start = [0u8; 4];
-    let is_zip = std::fs::File::open(input)
-        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut start))
-        .is_ok_and(|()| &start == b"PK\x03\x04");
-    if is_zip {
-        let ubo =
-            btf_io::Ubo2003Options { crop: options.crop, limits: options.limits, srgb: false };
-        return Ok(btf_io::read_ubo2003_with(input, &ubo, bars)?);
-    }
-    Ok(btf_io::read_with(input, options, bars)?)
-}
-
-/// Writes every (light, view) texture as an EXR into the folder OUT, plus manifest.json
-/// recording this command's parameters.
 fn write_exr_dir(args: &Args, btf: &btf_io::Btf) -> anyhow::Result<()> {
     let mut parameters = serde_json::Map::new();
     parameters.insert("input".into(), args.input.display().to_string().into());
@@ -144,17 +167,23 @@ fn write_exr_dir(args: &Args, btf: &btf_io::Btf) -> anyhow::Result<()> {
         parameters,
         ..Default::default()
     };
-    let manifest = btf_io::write_exr_dir_with(&args.output, btf, None, &options)
+    let manifest = btf_io::write_exr_dir_with(args.output(), btf, None, &options)
         .with_context(|| format!("converting {}", args.input.display()))?;
-    emit(&format!(
-        "wrote {} (exr-dir: {} linear f32 EXR images of {}×{} texels, channels {}, {}×{} directions, {})\n",
-        args.output.display(),
-        manifest.entries.len(),
-        btf.width(),
-        btf.height(),
-        manifest.channels.join(","),
-        btf.lights().len(),
-        btf.views().len(),
-        btf_io::MANIFEST_FILE
-    ))
+    let mut value = converted_json(args, "exr-dir", btf, args.components.map(|k| k as usize));
+    value["images"] = manifest.entries.len().into();
+    super::report(
+        args.json,
+        &format!(
+            "wrote {} (exr-dir: {} linear f32 EXR images of {}×{} texels, channels {}, {}×{} directions, {})\n",
+            args.output().display(),
+            manifest.entries.len(),
+            btf.width(),
+            btf.height(),
+            manifest.channels.join(","),
+            btf.lights().len(),
+            btf.views().len(),
+            btf_io::MANIFEST_FILE
+        ),
+        value,
+    )
 }

@@ -30,7 +30,7 @@ pub struct Args {
     #[arg(long, default_value = "quick", value_parser = clap::builder::PossibleValuesParser::new(Preset::NAMES))]
     preset: String,
     /// Folder of the report.
-    #[arg(long, short, default_value = "btf-demo")]
+    #[arg(long = "output", short, visible_alias = "out", default_value = "btf-demo")]
     out: PathBuf,
     /// Only these classes (comma-separated ids, e.g. gravel,carpet).
     #[arg(long, value_delimiter = ',')]
@@ -49,6 +49,9 @@ pub struct Args {
     /// size, with tables and plots in the report (`cargo xtask paper` does).
     #[arg(long)]
     sweeps: bool,
+    /// Print where the report went and each class's errors as JSON.
+    #[arg(long)]
+    json: bool,
 }
 
 pub fn run(args: Args) -> Result<()> {
@@ -72,16 +75,34 @@ pub fn run(args: Args) -> Result<()> {
     let bars = Bars::new();
     let start = Instant::now();
     let mut results = Vec::new();
-    for &class in &preset.classes {
+    let total = preset.classes.len();
+    let mut run_seconds = Vec::new();
+    for (i, &class) in preset.classes.iter().enumerate() {
         let done = done_dir.join(format!("{}.json", class.id()));
         if let Some(previous) = load_done(&done, &preset)? {
             log::warn!("{}: reusing the finished result in {}", class.id(), done.display());
             results.push(previous);
             continue;
         }
-        eprintln!("{}: fitting, sampling and reconstructing …", class.id());
+        // Classes of one preset take about the same time: the mean of those run so far
+        // times the classes still to run.
+        let eta = match run_seconds.len() {
+            0 => String::new(),
+            n => {
+                let mean = run_seconds.iter().sum::<f64>() / n as f64;
+                let left = (total - i) as f64 * mean;
+                format!(", about {} left", crate::progress::duration_text(left))
+            }
+        };
+        eprintln!(
+            "{}: fitting, sampling and reconstructing … (class {} of {total}{eta})",
+            class.id(),
+            i + 1
+        );
+        let class_start = Instant::now();
         let result = run_class(class, &preset, Some(&figures), &bars)
             .with_context(|| format!("class {}", class.id()))?;
+        run_seconds.push(class_start.elapsed().as_secs_f64());
         // Each class keeps where it was measured: a run resumed in another session, on
         // another machine or revision, reports each class's own.
         let record = serde_json::json!({
@@ -103,6 +124,16 @@ pub fn run(args: Args) -> Result<()> {
         seconds: start.elapsed().as_secs_f64(),
     };
     write_report(&args.out, &report)?;
+    if args.json {
+        return super::emit_json(&serde_json::json!({
+            "output": args.out.display().to_string(),
+            "report": args.out.join("report.md").display().to_string(),
+            "results": args.out.join("results.json").display().to_string(),
+            "preset": report.preset.name,
+            "classes": report.classes.iter().map(|c| c.class.clone()).collect::<Vec<_>>(),
+            "seconds": report.seconds,
+        }));
+    }
     emit(&report.summary())?;
     emit(&format!("report: {}\n", args.out.join("report.md").display()))
 }

@@ -49,7 +49,7 @@ pub struct Args {
     #[arg(long, default_value_t = 32)]
     pub size: usize,
     /// Built-in database: direction sampling of lights and views (dome151, ubo81, hemiRxO).
-    #[arg(long, default_value = "ubo81")]
+    #[arg(long, default_value = "dome151")]
     pub sampling: String,
     /// Built-in database: the training members, e.g. 1-11 or 1,3,5-7.
     #[arg(long, default_value = "1-11", value_parser = parse_members)]
@@ -85,6 +85,9 @@ pub struct Args {
     /// The model file to write.
     #[arg(short, long, value_name = "MODEL", required_unless_present = "material")]
     pub output: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Components per channel.
@@ -212,7 +215,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let output = args.output.as_deref().expect("clap requires -o");
         let model = merge_checkpoints(dir, args.keep)
             .with_context(|| format!("merging checkpoints in {}", dir.display()))?;
-        return save(&model, output);
+        return save(&model, output, args.json);
     }
     let source = source(&args)?;
     let params = params(&args)?;
@@ -233,21 +236,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             );
         }
         let fit = fit_material(source.as_ref(), index, &params)?;
-        log::info!(
-            "{}: checkpoints written to {}",
-            fit.name,
-            params
-                .checkpoint_dir
-                .as_deref()
-                .map(Path::display)
-                .map(|d| d.to_string())
-                .unwrap_or_default()
+        let dir = params.checkpoint_dir.as_deref().map(Path::display).map(|d| d.to_string());
+        let dir = dir.unwrap_or_default();
+        return super::report(
+            args.json,
+            &format!("{}: material {index} of {}, checkpoints in {dir}\n", fit.name, source.len()),
+            serde_json::json!({
+                "material": fit.name,
+                "index": index,
+                "checkpoints": dir,
+            }),
         );
-        return Ok(());
     }
     let output = args.output.as_deref().expect("clap requires -o");
     match fit_cluster(source.as_ref(), &params, &Bars::new())? {
-        FitOutcome::Done(model) => save(&model, output),
+        FitOutcome::Done(model) => save(&model, output, args.json),
         FitOutcome::Stopped { completed, total } => {
             bail!(
                 "stopped after {completed} of {total} materials; run the same command again to resume"
@@ -256,19 +259,37 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
 }
 
-/// Writes a model file and prints a one-line description of it.
-pub fn save(model: &btf_model::ClusterModel, output: &Path) -> anyhow::Result<()> {
+/// Writes a model file and prints a one-line description of it (or, with `json`, the
+/// description as JSON).
+pub fn save(model: &btf_model::ClusterModel, output: &Path, json: bool) -> anyhow::Result<()> {
     model.save(output).with_context(|| format!("writing {}", output.display()))?;
     let info = model.info();
-    super::emit(&format!(
-        "{}: {} model of {} materials, {} components (log_y, u_over_y, v_over_y), {} rows\n",
-        output.display(),
-        match info.kind {
-            ModelKind::Abrdf => "ABRDF".to_string(),
-            ModelKind::Abtf { patch } => format!("ABTF {patch}×{patch}"),
-        },
-        info.materials.len(),
-        info.components.map(|k| k.to_string()).join(", "),
-        info.rows()
-    ))
+    let count = info.materials.len();
+    super::report(
+        json,
+        &format!(
+            "{}: {} model of {count} material{}, {} components (log_y, u_over_y, v_over_y), {} rows\n",
+            output.display(),
+            kind_name(info.kind),
+            if count == 1 { "" } else { "s" },
+            info.components.map(|k| k.to_string()).join(", "),
+            info.rows()
+        ),
+        serde_json::json!({
+            "output": output.display().to_string(),
+            "kind": match info.kind { ModelKind::Abrdf => "abrdf", ModelKind::Abtf { .. } => "abtf" },
+            "patch": info.kind.patch(),
+            "materials": info.materials,
+            "components": info.components,
+            "rows": info.rows(),
+        }),
+    )
+}
+
+/// A model kind as people write it: `ABRDF`, `ABTF 3×3`.
+pub fn kind_name(kind: ModelKind) -> String {
+    match kind {
+        ModelKind::Abrdf => "ABRDF".to_string(),
+        ModelKind::Abtf { patch } => format!("ABTF {patch}×{patch}"),
+    }
 }

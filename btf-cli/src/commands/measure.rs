@@ -7,7 +7,6 @@ use btf_io::{ExrDirOptions, ExrPixel};
 use btf_recon::{Measurement, Noise};
 use btf_sampling::SampleSetFile;
 
-use super::emit;
 use crate::progress::Bars;
 
 /// Simulate a sparse measurement: the textures of FULL at a sample set's pairs, as EXR
@@ -38,6 +37,9 @@ pub struct Args {
     /// Output folder.
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Parses `SHOT,READ` (both ≥ 0).
@@ -89,15 +91,29 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         parameters,
     };
     let manifest = measurement.write_exr_dir(&args.output, &options)?;
-    emit(&format!(
-        "wrote {} images ({}×{} texels, channels {}) and the manifest to {}{}\n",
-        manifest.entries.len(),
-        manifest.width,
-        manifest.height,
-        manifest.channels.join(","),
-        args.output.display(),
-        noise
-            .map(|n| format!(" (noise shot {}, read {}, seed {})", n.shot, n.read, n.seed))
-            .unwrap_or_default()
-    ))
+    let value = serde_json::json!({
+        "file": args.full.display().to_string(),
+        "samples": args.samples.display().to_string(),
+        "output": args.output.display().to_string(),
+        "images": manifest.entries.len(),
+        "width": manifest.width,
+        "height": manifest.height,
+        "channels": manifest.channels,
+        "noise": noise.map(|n| serde_json::json!({"shot": n.shot, "read": n.read, "seed": n.seed})),
+    });
+    super::report(
+        args.json,
+        &format!(
+            "wrote {} images ({}×{} texels, channels {}) and the manifest to {}{}\n",
+            manifest.entries.len(),
+            manifest.width,
+            manifest.height,
+            manifest.channels.join(","),
+            args.output.display(),
+            noise
+                .map(|n| format!(" (noise shot {}, read {}, seed {})", n.shot, n.read, n.seed))
+                .unwrap_or_default()
+        ),
+        value,
+    )
 }

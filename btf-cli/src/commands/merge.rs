@@ -25,6 +25,9 @@ pub struct Args {
     /// The model file to write.
     #[arg(short, long, value_name = "MODEL")]
     pub output: PathBuf,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Runs `btf merge`.
@@ -46,5 +49,5 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             ClusterModel::merge(&models, keep.unwrap_or(2048)).context("merging the models")?
         }
     };
-    super::fit::save(&model, &args.output)
+    super::fit::save(&model, &args.output, args.json)
 }

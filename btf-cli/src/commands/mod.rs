@@ -6,6 +6,7 @@ pub mod abrdf;
 pub mod assemble;
 pub mod convert;
 pub mod demo;
+pub mod docs;
 pub mod eval;
 pub mod fit;
 pub mod info;
@@ -82,13 +83,52 @@ pub fn guard_for(
     }
 }
 
-/// Reads a whole BTF file with progress, the error naming the file.
+/// Reads a whole BTF in any form the tool reads, with progress, the error naming the file.
 pub fn read_full(
     path: &std::path::Path,
     progress: &dyn btf_io::Progress,
 ) -> anyhow::Result<btf_io::Btf> {
-    btf_io::read_with(path, &btf_io::ReadOptions::default(), progress)
+    read_btf(path, &btf_io::ReadOptions::default(), progress)
         .with_context(|| format!("reading {}", path.display()))
+}
+
+/// A BTF from a Bonn file (BDI, DFMF, FMF: told by its signature), an exr-dir folder
+/// holding a full light × view product, or a UBO2003 / ATRIUM zip; `options.crop` applies
+/// to all, the other options to the Bonn files.
+pub fn read_btf(
+    input: &std::path::Path,
+    options: &btf_io::ReadOptions,
+    progress: &dyn btf_io::Progress,
+) -> anyhow::Result<btf_io::Btf> {
+    if input.is_dir() {
+        let btf = btf_io::read_exr_dir_btf(input, &options.limits)?;
+        return Ok(match options.crop {
+            Some(c) => btf.crop(c.x, c.y, c.width, c.height)?,
+            None => btf,
+        });
+    }
+    let mut start = [0u8; 4];
+    let is_zip = std::fs::File::open(input)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut start))
+        .is_ok_and(|()| &start == b"PK\x03\x04");
+    if is_zip {
+        let ubo =
+            btf_io::Ubo2003Options { crop: options.crop, limits: options.limits, srgb: false };
+        return Ok(btf_io::read_ubo2003_with(input, &ubo, progress)?);
+    }
+    Ok(btf_io::read_with(input, options, progress)?)
+}
+
+/// A command's result on stdout: `value` as JSON with `--json`, else `text`.
+pub fn report(json: bool, text: &str, value: serde_json::Value) -> anyhow::Result<()> {
+    if json { emit_json(&value) } else { emit(text) }
+}
+
+/// `[θ, φ]` in degrees, rounded to 10⁻⁴°: what directions stored as f32 radians hold
+/// (their rounding shows as 15.000000417 otherwise).
+pub fn degrees_json(d: [f64; 2]) -> serde_json::Value {
+    let round = |x: f64| (x * 1e4).round() / 1e4;
+    serde_json::json!([round(d[0]), round(d[1])])
 }
 
 /// Pretty JSON on stdout, with a final newline.
@@ -135,5 +175,5 @@ pub fn parse_angles(s: &str) -> Result<[f64; 2], String> {
 
 /// `[θ, φ]` in degrees of every direction, as JSON.
 pub fn directions_json(s: &Sampling) -> serde_json::Value {
-    s.directions().iter().map(|d| serde_json::json!(d.degrees())).collect()
+    s.directions().iter().map(|d| degrees_json(d.degrees())).collect()
 }

@@ -14,25 +14,17 @@ use super::{directions_json, emit, emit_json};
 #[command(after_help = "Examples:\n  \
     btf model-info gravel-abtf.safetensors\n  \
     btf model-info gravel-abtf.safetensors --json | jq .components\n\n\
-    JSON fields: file, kind (abrdf|abtf), patch, rows, pairs, components\n\
-    ({log_y, u_over_y, v_over_y}), lights, views, light_sampling, view_sampling,\n\
-    light_directions and view_directions ([θ, φ] in degrees), materials, samples,\n\
-    color_model, mean, tool_version, fit, value_range ({log_y: [min, max], …} or null),\n\
-    file_bytes.")]
+    JSON fields: model, kind (abrdf|abtf), patch, rows, pairs, channels (log_y,\n\
+    u_over_y, v_over_y), components (per channel), lights, views, light_sampling,\n\
+    view_sampling, light_directions and view_directions ([θ, φ] in degrees), materials,\n\
+    columns (data columns fitted), color_model, mean, tool_version, fit, value_range\n\
+    ([min, max] per channel, or null), file_bytes.")]
 pub struct Args {
     /// The model file (safetensors, written by `btf fit`).
     pub model: PathBuf,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
-}
-
-fn components_json(info: &ModelInfo) -> serde_json::Value {
-    ModelChannel::ALL
-        .iter()
-        .zip(info.components)
-        .map(|(c, k)| (c.name().to_string(), json!(k)))
-        .collect()
 }
 
 /// Runs `btf model-info`.
@@ -45,12 +37,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     if args.json {
         return emit_json(&json!({
-            "file": args.model.display().to_string(),
+            "model": args.model.display().to_string(),
             "kind": kind,
             "patch": info.kind.patch(),
             "rows": info.rows(),
             "pairs": info.lights.len() * info.views.len(),
-            "components": components_json(&info),
+            "channels": ModelChannel::ALL.iter().map(|c| c.name()).collect::<Vec<_>>(),
+            "components": info.components,
             "lights": info.lights.len(),
             "views": info.views.len(),
             "light_sampling": info.lights.name(),
@@ -58,18 +51,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "light_directions": directions_json(&info.lights),
             "view_directions": directions_json(&info.views),
             "materials": info.materials,
-            "samples": info.samples,
+            "columns": info.samples,
             "color_model": info.color_model,
             "mean": info.mean,
             "tool_version": info.tool_version,
             "fit": info.fit,
-            "value_range": info.value_range.map(|r| {
-                ModelChannel::ALL
-                    .iter()
-                    .zip(r)
-                    .map(|(c, v)| (c.name().to_string(), json!(v)))
-                    .collect::<serde_json::Map<_, _>>()
-            }),
+            "value_range": info.value_range,
             "file_bytes": file_bytes,
         }));
     }

@@ -6,8 +6,6 @@ use anyhow::Context;
 use btf_sampling::SampleSetFile;
 use btf_sampling::plot::plot_sample_set;
 
-use super::emit;
-
 /// Draw a sample set's light and view directions on the parabolic disk (paper fig. 3b).
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  \
@@ -22,6 +20,9 @@ pub struct Args {
     /// Output image (PNG).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
     /// Pixels per panel (the image is two panels wide).
     #[arg(long, default_value_t = 480)]
     pub size: usize,
@@ -37,12 +38,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut png = std::io::Cursor::new(Vec::new());
     img.write_to(&mut png, image::ImageFormat::Png).context("encoding the PNG")?;
     btf_io::write_atomic(&args.output, png.get_ref())?;
-    emit(&format!(
-        "{}: {} pairs, {} lights, {} cameras → {}\n",
-        file.strategy,
-        file.cost.pairs,
-        file.cost.lights,
-        file.cost.cameras,
-        args.output.display()
-    ))
+    let value = serde_json::json!({
+        "samples": args.samples.display().to_string(),
+        "output": args.output.display().to_string(),
+        "strategy": file.strategy,
+        "pairs": file.cost.pairs,
+        "lights": file.cost.lights,
+        "cameras": file.cost.cameras,
+        "image": [w, h],
+    });
+    super::report(
+        args.json,
+        &format!(
+            "{}: {} pairs, {} lights, {} cameras → {}\n",
+            file.strategy,
+            file.cost.pairs,
+            file.cost.lights,
+            file.cost.cameras,
+            args.output.display()
+        ),
+        value,
+    )
 }

@@ -13,14 +13,15 @@ use crate::progress::Bars;
 /// Relative projection error of a material in a model, per channel.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  \
-    btf project gravel-abtf.safetensors gravel12.btf\n  \
-    btf project wood-abrdf.safetensors wood12.bdi --json\n\n\
+    btf project --model gravel-abtf.safetensors gravel12.btf\n  \
+    btf project --model wood-abrdf.safetensors wood12.bdi --json\n\n\
     The error per colour-model-11 channel is ‖U(UᵀB) − B‖_F / ‖B‖_F; for an ABTF model\n\
     every overlapping p×p patch is projected and the patches are blended (each texel the\n\
     mean of the patches containing it), exactly as a reconstruction is. The material must\n\
     be sampled on the model's light and view directions.")]
 pub struct Args {
     /// The cluster model file.
+    #[arg(long, value_name = "MODEL")]
     pub model: PathBuf,
     /// The fully measured material (BDI, FMF, DFMF, exr-dir, …).
     pub full: PathBuf,
@@ -45,7 +46,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.json {
         return emit_json(&serde_json::json!({
             "model": args.model.display().to_string(),
-            "material": args.full.display().to_string(),
+            "file": args.full.display().to_string(),
             "components": model.info().components,
             "projection_error": errors,
         }));

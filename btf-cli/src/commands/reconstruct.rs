@@ -316,7 +316,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "output": args.output.display().to_string(),
             "tile": index,
             "tiles": count,
-            "rows": [rows.start, rows.end],
+            "texel_rows": [rows.start, rows.end],
             "width": btf.width(),
             "height": height,
             "model": files[chosen].display().to_string(),
@@ -355,7 +355,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "width": btf.width(),
             "height": btf.height(),
             "seconds": seconds,
-            "channels": report.channels,
+            "solves": report.channels,
             "guard": report.guard,
         });
         if let Some(scores) = scores {

@@ -4,10 +4,9 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, bail};
-use btf_io::ReadOptions;
 use btf_render::{Camera, Light, Scene, Shape};
 
-use super::{emit, parse_angles};
+use super::parse_angles;
 use crate::progress::Bars;
 
 /// Render the material on a shape under a directional or point light.
@@ -62,6 +61,9 @@ pub struct Args {
     /// Output picture (.png or .exr).
     #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 fn parse_shape(s: &str) -> Result<Shape, String> {
@@ -109,7 +111,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!("the exposure must be positive, got {e}");
     }
     let info = btf_io::inspect(&args.file)?;
-    let mut btf = btf_io::read(&args.file, &ReadOptions::default())?;
+    let mut btf = super::read_full(&args.file, &Bars::new())?;
     if info.metadata.cosine {
         // The reader divided cos θ_l out (spec §6.4); the renderer wants it in.
         log::info!("{}: cosine flag set, multiplying cos θ_l back in", args.file.display());
@@ -156,13 +158,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     image.write(&args.output)?;
-    emit(&format!(
-        "wrote {} ({}×{}, {} of {}×{} texels, exposure {exposure:.4})\n",
-        args.output.display(),
-        image.width,
-        image.height,
-        args.shape,
-        btf.width(),
-        btf.height()
-    ))
+    let value = serde_json::json!({
+        "file": args.file.display().to_string(),
+        "output": args.output.display().to_string(),
+        "shape": args.shape.to_string(),
+        "image": [image.width, image.height],
+        "width": btf.width(),
+        "height": btf.height(),
+        "exposure": exposure,
+    });
+    super::report(
+        args.json,
+        &format!(
+            "wrote {} ({}×{}, {} of {}×{} texels, exposure {exposure:.4})\n",
+            args.output.display(),
+            image.width,
+            image.height,
+            args.shape,
+            btf.width(),
+            btf.height()
+        ),
+        value,
+    )
 }

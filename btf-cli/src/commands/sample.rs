@@ -29,9 +29,11 @@ pub struct Args {
     /// alg1 | alg1-naive | pmap7 (pmapN) | product | greedy | random.
     #[arg(long, default_value = "alg1")]
     pub strategy: String,
-    /// Number of direction pairs (pmapN has its own; product uses --lights/--views).
-    #[arg(long, default_value_t = 1369)]
-    pub budget: usize,
+    /// Number of direction pairs [default: the paper's share, 1369 of 151×151 = 6.0 %, of
+    /// the model's pairs]. pmapN has its own count (a different --budget is refused);
+    /// product uses --lights/--views.
+    #[arg(long)]
+    pub budget: Option<usize>,
     /// Lights of a product sampling (dome shots).
     #[arg(long)]
     pub lights: Option<usize>,
@@ -69,12 +71,23 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let cluster = ClusterModel::load(&args.model)
         .with_context(|| format!("loading the model {}", args.model.display()))?;
     let model = cluster.channel(channel);
-    let budget = Budget { pairs: args.budget, lights: args.lights, views: args.views };
+    let pairs = args.budget.unwrap_or_else(|| paper_share(model.pairs()));
+    let budget = Budget { pairs, lights: args.lights, views: args.views };
     let start = std::time::Instant::now();
     let set = strategy.select(model, &budget, args.seed, &Bars::new())?;
     let seconds = start.elapsed().as_secs_f64();
+    if let Some(asked) = args.budget
+        && args.strategy.starts_with("pmap")
+        && set.pairs.len() != asked
+    {
+        anyhow::bail!(
+            "{} measures {} pairs on this sampling, not the --budget of {asked}; leave --budget out, or use another strategy (alg1, greedy, random) for {asked} pairs",
+            args.strategy,
+            set.pairs.len()
+        );
+    }
     let parameters = json!({
-        "budget": args.budget, "lights": args.lights, "views": args.views,
+        "budget": pairs, "lights": args.lights, "views": args.views,
         "steps": args.steps, "patience": args.patience, "channel": args.channel,
         "seconds": seconds,
     });
@@ -86,11 +99,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "output": args.output.display().to_string(),
             "strategy": file.strategy, "seed": file.seed, "kappa": file.kappa,
             "pairs": cost.pairs, "lights": cost.lights, "cameras": cost.cameras,
-            "components": model.components(), "seconds": seconds,
+            "channel": model.channel().name(), "k": model.components(), "seconds": seconds,
         }));
     }
     emit(&format!(
-        "{}: {} pairs ({} lights, {} cameras) of {}×{}, κ = {:.4} for k = {} ({:?}), {:.1} s\nwrote {}\n",
+        "{}: {} pairs ({} lights, {} cameras) of {}×{}, κ = {:.4} for k = {} ({}), {:.1} s\nwrote {}\n",
         file.strategy,
         cost.pairs,
         cost.lights,
@@ -99,8 +112,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         model.views().len(),
         file.kappa,
         model.components(),
-        model.kind(),
+        super::fit::kind_name(model.kind()),
         seconds,
         args.output.display()
     ))
+}
+
+/// The paper's share of a sampling's pairs: 1369 of the 151 × 151 dome's 22801 (6.0 %),
+/// rounded.
+pub fn paper_share(pairs: usize) -> usize {
+    ((pairs as u128 * 1369 + 22801 / 2) / 22801).max(1) as usize
 }

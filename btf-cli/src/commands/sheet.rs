@@ -10,7 +10,6 @@ use btf_synth::sheet::{
 };
 use btf_synth::{MaterialSpec, SynthOptions};
 
-use super::emit;
 use crate::progress::Bars;
 
 /// Write a contact sheet: the texture at a grid of (light, view) pairs, labelled.
@@ -37,6 +36,9 @@ pub struct Args {
     /// Title line (default: the file or material name and size).
     #[arg(long)]
     pub title: Option<String>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Indices of the directions nearest to the sheet's, in the sheet's order.
@@ -87,12 +89,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     )
     .context("encoding the PNG")?;
     btf_io::write_atomic(&args.output, &encoded)?;
-    emit(&format!(
-        "wrote {} ({}×{} pixels: {} lights × {} views)\n",
-        args.output.display(),
-        image.width(),
-        image.height(),
-        SHEET_LIGHT_THETAS.len(),
-        SHEET_VIEW_THETAS.len()
-    ))
+    let source = if path.exists() { "file" } else { "material" };
+    let mut value = serde_json::json!({
+        "output": args.output.display().to_string(),
+        "image": [image.width(), image.height()],
+        "width": btf.width(),
+        "height": btf.height(),
+        "lights": SHEET_LIGHT_THETAS.len(),
+        "views": SHEET_VIEW_THETAS.len(),
+    });
+    value[source] = args.input.clone().into();
+    super::report(
+        args.json,
+        &format!(
+            "wrote {} ({}×{} pixels: {} lights × {} views)\n",
+            args.output.display(),
+            image.width(),
+            image.height(),
+            SHEET_LIGHT_THETAS.len(),
+            SHEET_VIEW_THETAS.len()
+        ),
+        value,
+    )
 }

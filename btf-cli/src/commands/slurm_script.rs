@@ -136,6 +136,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             })
         };
         return emit_json(&serde_json::json!({
+            "output": dir.display().to_string(),
             "submit": submit.display().to_string(),
             "array": step_json(&array, &written[0]),
             "final": step_json(&last, &written[1]),

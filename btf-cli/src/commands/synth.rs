@@ -158,6 +158,22 @@ fn one(
     };
     btf_io::write_with(path, &btf, &write, &bars)
         .with_context(|| format!("writing {}", path.display()))?;
+    // With --all, one JSON object per line (one per file).
+    if args.json {
+        let value = serde_json::json!({
+            "output": path.display().to_string(),
+            "material": spec.name(),
+            "format": write.format.name(),
+            "width": btf.width(),
+            "height": btf.height(),
+            "lights": btf.lights().len(),
+            "views": btf.views().len(),
+            "light_sampling": args.sampling.name(),
+            "view_sampling": args.sampling.name(),
+            "seconds": seconds,
+        });
+        return emit(&format!("{value}\n"));
+    }
     emit(&format!(
         "wrote {} ({}, {}×{} texels, {}×{} {} directions; generated in {seconds:.2} s, {:.1} M samples/s)\n",
         path.display(),

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use btf_io::{Direction, ReadOptions, Sampling};
 
-use super::{emit, parse_angles};
+use super::parse_angles;
 
 /// Write the texture at one (light, view) pair as an image.
 #[derive(Debug, clap::Args)]
@@ -39,6 +39,9 @@ pub struct Args {
     /// Output image (.png or .exr).
     #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
     /// Multiply linear values by this before encoding (default: the 99th percentile of the
     /// brightest channel maps to 1).
     #[arg(long, value_name = "E")]
@@ -139,6 +142,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let btf = btf_io::read(&args.file, &options)?;
     let (l, v) = (info.lights.direction(light).degrees(), info.views.direction(view).degrees());
+    let value = |exposure: Option<f64>| {
+        serde_json::json!({
+            "file": args.file.display().to_string(),
+            "output": args.output.display().to_string(),
+            "light": light,
+            "view": view,
+            "light_direction": super::degrees_json(l),
+            "view_direction": super::degrees_json(v),
+            "image": [btf.width(), btf.height()],
+            "channels": btf.channel_names(),
+            "exposure": exposure,
+        })
+    };
     if exr {
         let comment = format!(
             "{}: light {light} (theta {:.4}, phi {:.4} deg), view {view} (theta {:.4}, phi {:.4} deg)",
@@ -150,17 +166,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         let options = btf_io::ExrOptions { comment: Some(comment), ..Default::default() };
         btf_io::write_texture_exr(&args.output, &btf, 0, 0, &options)?;
-        return emit(&format!(
-            "wrote {} ({}×{}, {} channels, linear f32, light {light} at ({:.1}°, {:.1}°), view {view} at ({:.1}°, {:.1}°))\n",
-            args.output.display(),
-            btf.width(),
-            btf.height(),
-            btf.channel_count(),
-            l[0],
-            l[1],
-            v[0],
-            v[1]
-        ));
+        return super::report(
+            args.json,
+            &format!(
+                "wrote {} ({}×{}, {} channels, linear f32, light {light} at ({:.1}°, {:.1}°), view {view} at ({:.1}°, {:.1}°))\n",
+                args.output.display(),
+                btf.width(),
+                btf.height(),
+                btf.channel_count(),
+                l[0],
+                l[1],
+                v[0],
+                v[1]
+            ),
+            value(None),
+        );
     }
     let planes: Vec<_> = match btf.channel_count() {
         1 => vec![btf.texture(0, 0, 0)],
@@ -168,14 +188,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         n => bail!("a PNG holds 1 or 3 channels, {} has {n}", args.file.display()),
     };
     let exposure = write_png(&args.output, &planes, args.exposure)?;
-    emit(&format!(
-        "wrote {} ({}×{}, light {light} at ({:.1}°, {:.1}°), view {view} at ({:.1}°, {:.1}°), exposure {exposure:.4})\n",
-        args.output.display(),
-        btf.width(),
-        btf.height(),
-        l[0],
-        l[1],
-        v[0],
-        v[1]
-    ))
+    super::report(
+        args.json,
+        &format!(
+            "wrote {} ({}×{}, light {light} at ({:.1}°, {:.1}°), view {view} at ({:.1}°, {:.1}°), exposure {exposure:.4})\n",
+            args.output.display(),
+            btf.width(),
+            btf.height(),
+            l[0],
+            l[1],
+            v[0],
+            v[1]
+        ),
+        value(Some(exposure)),
+    )
 }
