@@ -185,7 +185,7 @@ pub fn record_reconstruction(
 }
 
 /// Model files of a folder, sorted: every `*.safetensors` whose metadata is a cluster model.
-fn model_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+pub(crate) fn model_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for entry in std::fs::read_dir(dir).with_context(|| format!("reading {}", dir.display()))? {
         let path = entry?.path();

@@ -282,11 +282,7 @@ fn reconstruct_steps(
     let format = reconstruct::output_format(a.format.as_deref(), &a.output)?;
     let models: Vec<PathBuf> = match (&a.model, &a.models) {
         (Some(m), _) => vec![m.clone()],
-        (None, Some(d)) => std::fs::read_dir(d)
-            .with_context(|| format!("reading {}", d.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|e| e == "safetensors"))
-            .collect(),
+        (None, Some(d)) => reconstruct::model_files(d)?,
         (None, None) => bail!("--model or --models is required"),
     };
     let mut largest: Option<ModelInfo> = None;
