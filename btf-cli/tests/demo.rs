@@ -193,3 +193,38 @@ fn a_run_resumes_from_committed_class_results() {
     assert_eq!(recomputed["version"], serde_json::json!(btf_experiment::CLASS_RESULT_VERSION));
     assert!(clone.join("report.md").is_file());
 }
+
+/// A class finished by a `--classes` run is reused by a run of every class (which classes a
+/// run covers is no setting of a class's result); one made with another seed is not.
+#[test]
+fn a_class_from_a_classes_run_is_reused_by_the_full_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let run = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_btf"))
+            .args(["demo", "--preset", "tiny", "--no-renderings", "--out"])
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    for class in ["gravel", "cloth"] {
+        let one = run(&["--classes", class]);
+        assert!(one.status.success(), "{}", String::from_utf8_lossy(&one.stderr));
+    }
+    let gravel = std::fs::read(out.join("classes/gravel.json")).unwrap();
+    // Cloth's record claims another seed: a setting of its result, so it is measured again.
+    let cloth_path = out.join("classes/cloth.json");
+    let mut cloth: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&cloth_path).unwrap()).unwrap();
+    cloth["preset"]["seed"] = serde_json::json!(cloth["preset"]["seed"].as_u64().unwrap() + 1);
+    std::fs::write(&cloth_path, serde_json::to_vec(&cloth).unwrap()).unwrap();
+
+    let all = run(&[]);
+    assert!(all.status.success(), "{}", String::from_utf8_lossy(&all.stderr));
+    let stderr = String::from_utf8_lossy(&all.stderr);
+    assert!(stderr.contains("gravel: reusing the finished result"), "{stderr}");
+    assert!(!stderr.contains("gravel: fitting"), "{stderr}");
+    assert!(stderr.contains("cloth.json: made with other settings, recomputing"), "{stderr}");
+    assert_eq!(std::fs::read(out.join("classes/gravel.json")).unwrap(), gravel);
+}

@@ -151,7 +151,15 @@ fn load_done(path: &Path, preset: &Preset) -> Result<Option<ClassResult>> {
         log::warn!("{}: an older result version, recomputing", path.display());
         return Ok(None);
     }
-    if value["preset"] != serde_json::to_value(preset)? {
+    // Which classes a run covers changes no class's result (seeds are per class, not per
+    // position), so a class finished by a `--classes` run is reused by the full run.
+    let settings = |mut v: serde_json::Value| {
+        if let Some(map) = v.as_object_mut() {
+            map.remove("classes");
+        }
+        v
+    };
+    if settings(value["preset"].clone()) != settings(serde_json::to_value(preset)?) {
         log::warn!("{}: made with other settings, recomputing", path.display());
         return Ok(None);
     }
