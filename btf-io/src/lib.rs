@@ -20,6 +20,7 @@
 //! assert_eq!(btf.channel_matrix(0).dim(), (btf.pairs(), 8));
 //! ```
 
+mod any;
 mod atomic;
 mod bdi;
 mod btf;
@@ -40,6 +41,7 @@ mod sampling;
 mod source;
 mod ubo2003;
 
+pub use any::read_any;
 pub use atomic::{
     TempFolder, is_temporary, list_files, remove_temporaries, write_atomic, write_atomic_with,
 };

@@ -74,6 +74,16 @@ impl Guard {
     /// value, a span of 0) does not pin the reconstruction's colour exactly.
     pub const CHROMA_MARGIN_MIN: f32 = 0.02;
 
+    /// The default guard of reconstructions with `model`: its training range if the file
+    /// records one, else the measured range. Fits older than the recorded range give
+    /// [`Guard::Measured`]; a caller may want to say so.
+    pub fn for_model(model: &btf_model::ClusterModel) -> Guard {
+        match model.info().value_range {
+            Some(range) => Guard::Training(range),
+            None => Guard::Measured,
+        }
+    }
+
     /// The name used in reports: `off`, `measured` or `training`.
     pub fn mode(&self) -> &'static str {
         match self {

@@ -61,8 +61,8 @@ pub fn load_model(path: &std::path::Path) -> anyhow::Result<btf_model::ClusterMo
     btf_model::ClusterModel::load(path).with_context(|| format!("loading {}", path.display()))
 }
 
-/// The guard of reconstructions with `model`: its training range if the file records one,
-/// else the measured range (with a warning), or none with `--raw`.
+/// The guard of reconstructions with `model`: [`btf_recon::Guard::for_model`] (with a
+/// warning when the file records no training range), or none with `--raw`.
 pub fn guard_for(
     model: &btf_model::ClusterModel,
     path: &std::path::Path,
@@ -71,16 +71,14 @@ pub fn guard_for(
     if raw {
         return btf_recon::Guard::Off;
     }
-    match model.info().value_range {
-        Some(range) => btf_recon::Guard::Training(range),
-        None => {
-            log::warn!(
-                "{} records no training range (an older fit); the reconstruction is bounded by the measured range instead",
-                path.display()
-            );
-            btf_recon::Guard::Measured
-        }
+    let guard = btf_recon::Guard::for_model(model);
+    if guard == btf_recon::Guard::Measured {
+        log::warn!(
+            "{} records no training range (an older fit); the reconstruction is bounded by the measured range instead",
+            path.display()
+        );
     }
+    guard
 }
 
 /// Reads a whole BTF in any form the tool reads, with progress, the error naming the file.
@@ -92,31 +90,13 @@ pub fn read_full(
         .with_context(|| format!("reading {}", path.display()))
 }
 
-/// A BTF from a Bonn file (BDI, DFMF, FMF: told by its signature), an exr-dir folder
-/// holding a full light × view product, or a UBO2003 / ATRIUM zip; `options.crop` applies
-/// to all, the other options to the Bonn files.
+/// A BTF in any form the tool reads ([`btf_io::read_any`]).
 pub fn read_btf(
     input: &std::path::Path,
     options: &btf_io::ReadOptions,
     progress: &dyn btf_io::Progress,
 ) -> anyhow::Result<btf_io::Btf> {
-    if input.is_dir() {
-        let btf = btf_io::read_exr_dir_btf(input, &options.limits)?;
-        return Ok(match options.crop {
-            Some(c) => btf.crop(c.x, c.y, c.width, c.height)?,
-            None => btf,
-        });
-    }
-    let mut start = [0u8; 4];
-    let is_zip = std::fs::File::open(input)
-        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut start))
-        .is_ok_and(|()| &start == b"PK\x03\x04");
-    if is_zip {
-        let ubo =
-            btf_io::Ubo2003Options { crop: options.crop, limits: options.limits, srgb: false };
-        return Ok(btf_io::read_ubo2003_with(input, &ubo, progress)?);
-    }
-    Ok(btf_io::read_with(input, options, progress)?)
+    Ok(btf_io::read_any(input, options, progress)?)
 }
 
 /// A command's result on stdout: `value` as JSON with `--json`, else `text`.
