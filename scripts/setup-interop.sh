@@ -9,6 +9,8 @@
 # Debian when missing; access to PyPI.
 # Idempotent: does nothing if the venv is complete; rebuilds it if a previous run broke off.
 set -euo pipefail
+# shellcheck source=scripts/apt.sh
+source "$(dirname "$0")/apt.sh"
 
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 VENV="${BTF_INTEROP_VENV:-$ROOT/.venv-interop}"
@@ -44,14 +46,7 @@ else
         || missing+=(python3.11-dev)
 fi
 command -v c++ >/dev/null || command -v g++ >/dev/null || missing+=(g++)
-if [[ ${#missing[@]} -gt 0 ]] && command -v apt-get >/dev/null; then
-    sudo=()
-    [[ "$(id -u)" -eq 0 ]] || sudo=(sudo)
-    echo "setup-interop: installing ${missing[*]} with apt-get" >&2
-    "${sudo[@]}" apt-get update -qq || fail "apt-get update failed"
-    "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" \
-        || fail "apt-get install ${missing[*]} failed"
-fi
+apt_install setup-interop "${missing[@]}"
 
 command -v "$PYTHON" >/dev/null || fail "needs $PYTHON (set PYTHON=... to use another 3.8–3.11 interpreter)"
 command -v c++ >/dev/null || command -v g++ >/dev/null || fail "needs a C++ compiler (Debian: apt-get install g++)"

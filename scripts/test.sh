@@ -14,3 +14,4 @@ cargo test --workspace --doc
 # The sharded fit and the tiled reconstruction on a real one-node SLURM cluster
 # (scripts/slurm.sh installs and starts it, the run stops it).
 cargo xtask slurm
+./scripts/test-python.sh  # the Python package: its venv, `pip install ./python`, pytest on python/tests

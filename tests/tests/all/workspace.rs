@@ -43,6 +43,10 @@ fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
                 "btf-experiment",
             ][..],
         ),
+        (
+            "btf-python",
+            &["btf-color", "btf-io", "btf-synth", "btf-model", "btf-sampling", "btf-recon"][..],
+        ),
         ("xtask", &[][..]),
         (
             "tests",
@@ -186,6 +190,9 @@ fn default_outputs_are_ignored_by_git() {
         ".venv-interop/bin/python",
         ".venv-py/bin/python",
         ".venv-sklearn/bin/python",
+        ".venv-python/bin/python",
+        "python/tests/__pycache__/conftest.cpython-311.pyc",
+        ".pytest_cache/README.md",
         ".model.safetensors.btf-tmp-0123456789abcdef",
         "fuzz/target/x",
         "fuzz/coverage/bonn/coverage.profdata",
