@@ -67,7 +67,7 @@ enum Command {
     /// Fit a cluster model (ABRDF or ABTF) on the built-in database or on files.
     Fit(commands::fit::Args),
     /// Fit one material of a sharded fit into --checkpoints (`btf fit --material I`).
-    FitMaterial(commands::fit::Args),
+    FitMaterial(commands::fit::MaterialArgs),
     /// Merge model files (e.g. cluster ABRDF models into a global one) or checkpoints.
     Merge(commands::merge::Args),
     /// Show what a model file holds: kind, sizes, samplings, training materials.

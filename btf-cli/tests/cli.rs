@@ -105,9 +105,9 @@ fn texture_writes_a_png_of_the_texture_size() {
     let out = ok(&[
         "texture",
         bdi.to_str().unwrap(),
-        "--light-dir",
+        "--light",
         "75,-60",
-        "--view",
+        "--view-index",
         "0",
         "-o",
         png.to_str().unwrap(),
@@ -121,9 +121,9 @@ fn texture_writes_a_png_of_the_texture_size() {
     let out = btf(&[
         "texture",
         bdi.to_str().unwrap(),
-        "--light",
+        "--light-index",
         "9",
-        "--view",
+        "--view-index",
         "0",
         "-o",
         png.to_str().unwrap(),

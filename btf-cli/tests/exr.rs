@@ -62,9 +62,9 @@ fn texture_as_exr_is_the_linear_texture() {
     let text = ok(&[
         "texture",
         bdi.to_str().unwrap(),
-        "--light",
+        "--light-index",
         "3",
-        "--view",
+        "--view-index",
         "2",
         "-o",
         exr.to_str().unwrap(),
@@ -75,8 +75,16 @@ fn texture_as_exr_is_the_linear_texture() {
     for c in 0..3 {
         assert_eq!(img.data.index_axis(ndarray::Axis(0), c), b.texture(c, 3, 2));
     }
-    let bad =
-        btf(&["texture", bdi.to_str().unwrap(), "--light", "0", "--view", "0", "-o", "x.tif"]);
+    let bad = btf(&[
+        "texture",
+        bdi.to_str().unwrap(),
+        "--light-index",
+        "0",
+        "--view-index",
+        "0",
+        "-o",
+        "x.tif",
+    ]);
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains(".png or .exr"));
 }

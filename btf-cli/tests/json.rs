@@ -130,7 +130,10 @@ fn every_command_speaks_json_with_one_vocabulary() {
     add("model-info", vec!["model-info", &model]);
     add("info", vec!["info", &bdi]);
     add("convert", vec!["convert", &bdi, &s("t.btf"), "--components", "8"]);
-    add("texture", vec!["texture", &bdi, "--light", "0", "--view", "0", "-o", &s("t.png")]);
+    add(
+        "texture",
+        vec!["texture", &bdi, "--light-index", "0", "--view-index", "0", "-o", &s("t.png")],
+    );
     add("abrdf", vec!["abrdf", &bdi, "--texel", "1,2"]);
     add(
         "render",
@@ -139,9 +142,9 @@ fn every_command_speaks_json_with_one_vocabulary() {
             &bdi,
             "--light",
             "30,0",
-            "--camera",
+            "--view",
             "0,0",
-            "--size",
+            "--pixels",
             "32",
             "-o",
             &s("r.png"),

@@ -135,9 +135,14 @@ fn project_merge_and_fit_material() {
     };
     assert_eq!(bytes(&single), bytes(&sharded));
 
+    // fit-material without its job's material and folder is a usage error (status 2).
+    let out = btf(&["fit-material", "--class", "gravel"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--checkpoints <DIR>") && err.contains("--material <I>"), "{err}");
+
     // Errors: one line, status 1.
     for bad in [
-        vec!["fit-material", "--class", "gravel", "-o", single.as_str()],
         vec!["merge", a.as_str(), ck.as_str(), "-o", merged.as_str()],
         vec!["project", "--model", a.as_str(), d("missing.bdi").leak()],
     ] {

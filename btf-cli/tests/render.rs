@@ -32,9 +32,9 @@ fn render_writes_png_and_exr_and_refuses_bad_arguments() {
         "sphere",
         "--light",
         "45,-45",
-        "--camera",
+        "--view",
         "35,-90",
-        "--size",
+        "--pixels",
         "64",
         "--tiling",
         "2",
@@ -59,9 +59,9 @@ fn render_writes_png_and_exr_and_refuses_bad_arguments() {
         "cloth",
         "--point-light",
         "1,-1.5,1.5",
-        "--camera",
+        "--view",
         "55,-90",
-        "--size",
+        "--pixels",
         "48,32",
         "-o",
         exr.to_str().unwrap(),
@@ -71,20 +71,16 @@ fn render_writes_png_and_exr_and_refuses_bad_arguments() {
     assert_eq!(&bytes[..4], &[0x76, 0x2f, 0x31, 0x01], "OpenEXR magic number");
 
     for (args, says) in [
-        (
-            vec!["render", file, "--light", "45,0", "--camera", "30,0", "-o", "x.jpg"],
-            ".png or .exr",
-        ),
-        (vec!["render", file, "--camera", "30,0", "-o", "x.png"], "--light"),
+        (vec!["render", file, "--light", "45,0", "--view", "30,0", "-o", "x.jpg"], ".png or .exr"),
+        (vec!["render", file, "--view", "30,0", "-o", "x.png"], "--light"),
         (
             vec![
-                "render", file, "--shape", "cube", "--light", "1,2", "--camera", "3,4", "-o",
-                "x.png",
+                "render", file, "--shape", "cube", "--light", "1,2", "--view", "3,4", "-o", "x.png",
             ],
             "cube",
         ),
         (
-            vec!["render", file, "--light", "1,2", "--camera", "3,4", "--size", "0", "-o", "x.png"],
+            vec!["render", file, "--light", "1,2", "--view", "3,4", "--pixels", "0", "-o", "x.png"],
             "1…",
         ),
     ] {

@@ -108,7 +108,7 @@ fn sample_then_plot() {
             out_file.to_str().unwrap(),
             "-o",
             png.to_str().unwrap(),
-            "--size",
+            "--pixels",
             "120",
         ]);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

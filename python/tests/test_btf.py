@@ -48,7 +48,7 @@ def test_texture_equals_the_cli_exr(material, tmp_path):
     btf = sb.read(material)
     for light, view in [(0, 0), (5, 11), (18, 3)]:
         out = tmp_path / f"t{light}-{view}.exr"
-        cli("texture", material, "--light", light, "--view", view, "-o", out)
+        cli("texture", material, "--light-index", light, "--view-index", view, "-o", out)
         expected = read_exr(out, btf.channels)
         assert np.array_equal(btf.texture(light, view), expected)
         assert np.array_equal(btf.data[:, :, :, view, light], expected)

@@ -25,12 +25,42 @@ use crate::progress::Bars;
     The model file's layout is described in README.md, \"Model files\"; `btf model-info`\n\
     shows what a file holds.")]
 pub struct Args {
+    #[command(flatten)]
+    pub fit: Params,
+    /// Folder for per-material checkpoints: an interrupted fit resumes from them.
+    #[arg(long, value_name = "DIR")]
+    pub checkpoints: Option<PathBuf>,
+    /// Fit anew the materials whose checkpoints were made from another input (a replaced
+    /// file, another --size or --crop): their checkpoints are removed first. Without it
+    /// such checkpoints are refused.
+    #[arg(long, requires = "checkpoints")]
+    pub refit_stale: bool,
+    /// Fit only material I of the selection (0-based, e.g. $SLURM_ARRAY_TASK_ID) into
+    /// --checkpoints, and write no model.
+    #[arg(long, value_name = "I", requires = "checkpoints")]
+    pub material: Option<usize>,
+    /// Merge the checkpoints in DIR into the model: the last step of a sharded fit
+    /// (the fit parameters are those the checkpoints were made with; --keep overrides).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["class", "from", "material"])]
+    pub merge: Option<PathBuf>,
+    /// The model file to write.
+    #[arg(short, long, value_name = "MODEL", required_unless_present = "material")]
+    pub output: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What a fit is made of and how: the source materials and the model's parameters,
+/// shared by `btf fit`, `btf fit-material` and the scripts of `btf slurm-script`.
+#[derive(Debug, clap::Args)]
+pub struct Params {
     /// Material class of the built-in database: carpet, cloth, gravel, leather, metal,
     /// stone, wall-tile, wallpaper, wood (the default source unless --from is given).
-    #[arg(long, conflicts_with_all = ["from", "merge"])]
+    #[arg(long, conflicts_with = "from")]
     pub class: Option<String>,
     /// Fit these BTF files instead: a folder (every BTF file in it, sorted by name) or files.
-    #[arg(long, num_args = 1.., value_name = "DIR|FILES", conflicts_with = "merge")]
+    #[arg(long, num_args = 1.., value_name = "DIR|FILES")]
     pub from: Vec<PathBuf>,
     /// Model kind: abtf (p×p patches) or abrdf (single texels).
     #[arg(long, default_value = "abtf", value_parser = ["abtf", "abrdf"])]
@@ -63,28 +93,31 @@ pub struct Args {
     /// Seed of random starts and sketches.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Worker threads for the matrix products (same as the global --threads).
-    #[arg(long, value_name = "N")]
-    pub jobs: Option<usize>,
-    /// Folder for per-material checkpoints: an interrupted fit resumes from them.
+}
+
+/// Fit one material of a sharded fit into its checkpoint.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "Examples:\n  \
+    btf fit-material --class gravel --checkpoints ckpt/ --material 0\n  \
+    btf fit-material --from measured/ --checkpoints ckpt/ --material \"$SLURM_ARRAY_TASK_ID\"\n  \
+    btf merge ckpt/ -o gravel-abtf.safetensors     (after every material: the model)\n\n\
+    One job of a sharded fit: the same material selection and parameters as the one-process\n\
+    `btf fit` (give every job the same ones), material I of the selection (0-based) fitted\n\
+    into its checkpoint in --checkpoints; no model is written. `btf slurm-script -- fit …`\n\
+    writes the job array and the merge for a SLURM cluster.")]
+pub struct MaterialArgs {
+    #[command(flatten)]
+    pub fit: Params,
+    /// Folder of the sharded fit's checkpoints (every job writes its material's here).
     #[arg(long, value_name = "DIR")]
-    pub checkpoints: Option<PathBuf>,
-    /// Fit anew the materials whose checkpoints were made from another input (a replaced
-    /// file, another --size or --crop): their checkpoints are removed first. Without it
-    /// such checkpoints are refused.
-    #[arg(long, requires = "checkpoints")]
+    pub checkpoints: PathBuf,
+    /// Fit anew if this material's checkpoint was made from another input (a replaced
+    /// file, another --size or --crop); without it such a checkpoint is refused.
+    #[arg(long)]
     pub refit_stale: bool,
-    /// Fit only material I of the selection (0-based, e.g. $SLURM_ARRAY_TASK_ID) into
-    /// --checkpoints, and write no model.
-    #[arg(long, value_name = "I", requires = "checkpoints", conflicts_with = "merge")]
-    pub material: Option<usize>,
-    /// Merge the checkpoints in DIR into the model: the last step of a sharded fit
-    /// (the fit parameters are those the checkpoints were made with; --keep overrides).
-    #[arg(long, value_name = "DIR")]
-    pub merge: Option<PathBuf>,
-    /// The model file to write.
-    #[arg(short, long, value_name = "MODEL", required_unless_present = "material")]
-    pub output: Option<PathBuf>,
+    /// The material: index I of the selection (0-based, e.g. $SLURM_ARRAY_TASK_ID).
+    #[arg(long, value_name = "I")]
+    pub material: usize,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -147,7 +180,7 @@ pub(crate) fn input_files(from: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
     Ok(from.to_vec())
 }
 
-pub(crate) fn source(args: &Args) -> anyhow::Result<Box<dyn MaterialSource>> {
+pub(crate) fn source(args: &Params) -> anyhow::Result<Box<dyn MaterialSource>> {
     if !args.from.is_empty() {
         return Ok(Box::new(FileSource::new(input_files(&args.from)?, ReadOptions::default())));
     }
@@ -170,7 +203,10 @@ pub(crate) fn source(args: &Args) -> anyhow::Result<Box<dyn MaterialSource>> {
     )))
 }
 
-pub(crate) fn params(args: &Args) -> anyhow::Result<ClusterFitParams> {
+pub(crate) fn params(
+    args: &Params,
+    checkpoints: Option<&Path>,
+) -> anyhow::Result<ClusterFitParams> {
     let kind = match args.kind.as_str() {
         "abrdf" => ModelKind::Abrdf,
         _ => ModelKind::Abtf { patch: args.patch },
@@ -185,19 +221,23 @@ pub(crate) fn params(args: &Args) -> anyhow::Result<ClusterFitParams> {
         fitter,
         seed: args.seed,
         mean: args.mean,
-        checkpoint_dir: args.checkpoints.clone(),
+        checkpoint_dir: checkpoints.map(Path::to_path_buf),
     };
     params.check()?;
     Ok(params)
 }
 
-/// Runs `btf fit-material`: `btf fit` for one material of the selection into
-/// `--checkpoints` (one job of a sharded fit).
-pub fn run_material(args: Args) -> anyhow::Result<()> {
-    if args.material.is_none() || args.checkpoints.is_none() {
-        bail!("fit-material needs --material I and --checkpoints DIR (one job of a sharded fit)");
-    }
-    run(args)
+/// Runs `btf fit-material`: `btf fit --material I` (one job of a sharded fit).
+pub fn run_material(args: MaterialArgs) -> anyhow::Result<()> {
+    run(Args {
+        fit: args.fit,
+        checkpoints: Some(args.checkpoints),
+        refit_stale: args.refit_stale,
+        material: Some(args.material),
+        merge: None,
+        output: None,
+        json: args.json,
+    })
 }
 
 /// Runs `btf fit`.
@@ -205,20 +245,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(output) = &args.output {
         super::check_extension(output, "a safetensors model", &["safetensors"])?;
     }
-    if let Some(n) = args.jobs {
-        // Ignored (with a note) if the pool already exists, e.g. from --threads.
-        if rayon::ThreadPoolBuilder::new().num_threads(n).build_global().is_err() {
-            log::warn!("--jobs {n}: the thread pool is already set up (--threads wins)");
-        }
-    }
     if let Some(dir) = &args.merge {
         let output = args.output.as_deref().expect("clap requires -o");
-        let model = merge_checkpoints(dir, args.keep)
+        let model = merge_checkpoints(dir, args.fit.keep)
             .with_context(|| format!("merging checkpoints in {}", dir.display()))?;
         return save(&model, output, args.json);
     }
-    let source = source(&args)?;
-    let params = params(&args)?;
+    let source = source(&args.fit)?;
+    let params = params(&args.fit, args.checkpoints.as_deref())?;
     if let (true, Some(dir)) = (args.refit_stale, &args.checkpoints)
         && dir.is_dir()
     {

@@ -10,7 +10,7 @@ use btf_sampling::plot::plot_sample_set;
 #[derive(Debug, clap::Args)]
 #[command(after_help = "Examples:\n  \
     btf plot-samples alg1.json -o alg1.png\n  \
-    btf plot-samples pmap7.json -o pmap7.png --size 600\n\n\
+    btf plot-samples pmap7.json -o pmap7.png --pixels 600\n\n\
     Left: lights (red), right: cameras (blue); the normal at the centre, the horizon on\n\
     the outer circle, thin circles at θ = 30° and 60°; marker area grows with the number\n\
     of pairs that use the direction.")]
@@ -23,16 +23,17 @@ pub struct Args {
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
-    /// Pixels per panel (the image is two panels wide).
-    #[arg(long, default_value_t = 480)]
-    pub size: usize,
+    /// Pixels per panel side, 64 to 4096 (the image is two panels wide).
+    #[arg(long, value_name = "N", default_value_t = 480,
+          value_parser = clap::value_parser!(u32).range(64..=4096))]
+    pub pixels: u32,
 }
 
 /// Runs `btf plot-samples`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     super::check_extension(&args.output, "a PNG image", &["png"])?;
     let file = SampleSetFile::read(&args.samples)?;
-    let fig = plot_sample_set(&file, args.size.clamp(64, 4096));
+    let fig = plot_sample_set(&file, args.pixels as usize);
     let (w, h) = (u32::try_from(fig.width)?, u32::try_from(fig.height)?);
     let img = image::RgbImage::from_raw(w, h, fig.rgb).context("image buffer size")?;
     let mut png = std::io::Cursor::new(Vec::new());

@@ -1,4 +1,4 @@
-//! `btf render FILE --shape S --light θ,φ --camera θ,φ -o OUT.png|OUT.exr`: the material
+//! `btf render FILE --shape S --light θ,φ --view θ,φ -o OUT.png|OUT.exr`: the material
 //! on a plane, sphere, cylinder or draped cloth.
 
 use std::path::PathBuf;
@@ -14,9 +14,9 @@ use crate::progress::Bars;
 #[command(
     group(clap::ArgGroup::new("light_choice").required(true).args(["light", "point_light"])),
     after_help = "Examples:\n  \
-        btf render material.btf --shape sphere --light 45,-45 --camera 35,-90 -o sphere.png\n  \
-        btf render material.btf --shape cloth --point-light 1.2,-1.6,1.2 --camera 55,-90 --tiling 4 -o cloth.png\n  \
-        btf render material.btf --shape plane --light 60,0 --camera 0,-90 --size 1024 -o top.exr\n\n\
+        btf render material.btf --shape sphere --light 45,-45 --view 35,-90 -o sphere.png\n  \
+        btf render material.btf --shape cloth --point-light 1.2,-1.6,1.2 --view 55,-90 --tiling 4 -o cloth.png\n  \
+        btf render material.btf --shape plane --light 60,0 --view 0,-90 --pixels 1024 -o top.exr\n\n\
         World frame: +Z up, shapes about 2 units across at the origin; θ is measured from +Z,\n\
         φ from +X towards +Y. The camera looks at the origin from the given direction.\n\
         Values are taken as radiance per unit irradiance onto a surface facing the light\n\
@@ -39,9 +39,9 @@ pub struct Args {
     /// intensity (irradiance at distance 1).
     #[arg(long, value_name = "E", default_value_t = 1.0)]
     pub intensity: f64,
-    /// Camera direction θ,φ in degrees (it looks at the origin).
+    /// View direction θ,φ in degrees: where the camera is, seen from the origin it looks at.
     #[arg(long, value_name = "θ,φ", value_parser = parse_angles, allow_hyphen_values = true)]
-    pub camera: [f64; 2],
+    pub view: [f64; 2],
     /// Camera distance from the origin.
     #[arg(long, value_name = "D", default_value_t = 4.0)]
     pub distance: f64,
@@ -49,8 +49,8 @@ pub struct Args {
     #[arg(long, value_name = "DEG", default_value_t = 40.0)]
     pub fov: f64,
     /// Picture size in pixels: N (square) or W,H.
-    #[arg(long, value_name = "N", default_value = "512", value_parser = parse_size)]
-    pub size: [usize; 2],
+    #[arg(long, value_name = "N|W,H", default_value = "512", value_parser = parse_size)]
+    pub pixels: [usize; 2],
     /// Copies of the texture per tile of the shape's texture coordinates.
     #[arg(long, value_name = "N", default_value_t = 1.0)]
     pub tiling: f64,
@@ -127,13 +127,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let scene = Scene {
         shape: args.shape,
         camera: Camera {
-            theta_deg: args.camera[0],
-            phi_deg: args.camera[1],
+            theta_deg: args.view[0],
+            phi_deg: args.view[1],
             distance: args.distance,
             fov_deg: args.fov,
         },
         light,
-        size: args.size,
+        size: args.pixels,
         tiling: args.tiling,
         exposure: 0.0,
     };

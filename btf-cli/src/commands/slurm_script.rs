@@ -167,19 +167,19 @@ fn fit_steps(a: &fit::Args) -> anyhow::Result<(Step, Step)> {
     };
     let Some(output) = &a.output else { bail!("say where the model goes: -o MODEL") };
     super::check_extension(output, "a safetensors model", &["safetensors"])?;
-    let params = fit::params(a)?;
-    let source = fit::source(a)?;
+    let params = fit::params(&a.fit, a.checkpoints.as_deref())?;
+    let source = fit::source(&a.fit)?;
     let materials = source.len();
     if materials == 0 {
         bail!("the selection holds no materials");
     }
     // The largest material sizes the tasks (files may differ in size).
-    let (texels, lights, views) = if a.from.is_empty() {
-        let s = Sampling::by_name(&a.sampling).context("unknown sampling")?;
-        (a.size * a.size, s.len(), s.len())
+    let (texels, lights, views) = if a.fit.from.is_empty() {
+        let s = Sampling::by_name(&a.fit.sampling).context("unknown sampling")?;
+        (a.fit.size * a.fit.size, s.len(), s.len())
     } else {
         let mut most = (0, 0, 0);
-        for path in fit::input_files(&a.from)? {
+        for path in fit::input_files(&a.fit.from)? {
             let info =
                 btf_io::inspect(&path).with_context(|| format!("reading {}", path.display()))?;
             let t = (info.width * info.height, info.lights.len(), info.views.len());
@@ -213,7 +213,7 @@ fn fit_steps(a: &fit::Args) -> anyhow::Result<(Step, Step)> {
     fit_cmd.push("--material".into());
     let material_arg = "\"$SLURM_ARRAY_TASK_ID\"".to_string();
     let mut merge_cmd = vec!["merge".to_string(), quote_path(&absolute(checkpoints)?)];
-    if let Some(keep) = a.keep {
+    if let Some(keep) = a.fit.keep {
         merge_cmd.extend(["--keep".into(), keep.to_string()]);
     }
     merge_cmd.extend(["-o".into(), quote_path(&absolute(output)?)]);
@@ -242,25 +242,30 @@ fn fit_steps(a: &fit::Args) -> anyhow::Result<(Step, Step)> {
 /// The arguments of `btf fit` for one task, paths absolute (without --material).
 fn fit_arguments(a: &fit::Args, checkpoints: &Path) -> anyhow::Result<Vec<String>> {
     let mut v = Vec::new();
-    if let Some(class) = &a.class {
+    if let Some(class) = &a.fit.class {
         v.extend(["--class".into(), quote(class)]);
-        v.extend(["--size".into(), a.size.to_string(), "--sampling".into(), quote(&a.sampling)]);
-        let members: Vec<String> = a.materials.0.iter().map(usize::to_string).collect();
+        v.extend([
+            "--size".into(),
+            a.fit.size.to_string(),
+            "--sampling".into(),
+            quote(&a.fit.sampling),
+        ]);
+        let members: Vec<String> = a.fit.materials.0.iter().map(usize::to_string).collect();
         v.extend(["--materials".into(), members.join(",")]);
     } else {
         v.push("--from".into());
-        for f in fit::input_files(&a.from)? {
+        for f in fit::input_files(&a.fit.from)? {
             v.push(quote_path(&absolute(&f)?));
         }
     }
-    v.extend(["--kind".into(), quote(&a.kind), "--patch".into(), a.patch.to_string()]);
-    let [ky, ku, kv] = a.components.0;
+    v.extend(["--kind".into(), quote(&a.fit.kind), "--patch".into(), a.fit.patch.to_string()]);
+    let [ky, ku, kv] = a.fit.components.0;
     v.extend(["--components".into(), format!("{ky},{ku},{kv}")]);
-    if let Some(keep) = a.keep {
+    if let Some(keep) = a.fit.keep {
         v.extend(["--keep".into(), keep.to_string()]);
     }
-    v.extend(["--fitter".into(), quote(&a.fitter), "--seed".into(), a.seed.to_string()]);
-    if a.mean {
+    v.extend(["--fitter".into(), quote(&a.fit.fitter), "--seed".into(), a.fit.seed.to_string()]);
+    if a.fit.mean {
         v.push("--mean".into());
     }
     v.extend(["--checkpoints".into(), quote_path(&absolute(checkpoints)?)]);

@@ -1,4 +1,4 @@
-//! `btf texture FILE --light I --view J -o OUT.png|OUT.exr`: one (light, view) texture.
+//! `btf texture FILE --light-index I --view-index J -o OUT.png|OUT.exr`: one (light, view) texture.
 
 use std::path::{Path, PathBuf};
 
@@ -10,13 +10,13 @@ use super::parse_angles;
 /// Write the texture at one (light, view) pair as an image.
 #[derive(Debug, clap::Args)]
 #[command(
-    group(clap::ArgGroup::new("light_choice").required(true).args(["light", "light_dir"])),
-    group(clap::ArgGroup::new("view_choice").required(true).args(["view", "view_dir"])),
+    group(clap::ArgGroup::new("light_choice").required(true).args(["light", "light_index"])),
+    group(clap::ArgGroup::new("view_choice").required(true).args(["view", "view_index"])),
     after_help = "Examples:\n  \
-        btf texture material.btf --light 0 --view 0 -o top.png\n  \
-        btf texture material.btf --light-dir 60,270 --view-dir 0,0 -o grazing.png\n  \
-        btf texture material.btf --light 5 --view 0 --exposure 4 -o bright.png\n  \
-        btf texture material.btf --light 5 --view 0 -o texture.exr\n\n\
+        btf texture material.btf --light-index 0 --view-index 0 -o top.png\n  \
+        btf texture material.btf --light 60,270 --view 0,0 -o grazing.png\n  \
+        btf texture material.btf --light-index 5 --view-index 0 --exposure 4 -o bright.png\n  \
+        btf texture material.btf --light-index 5 --view-index 0 -o texture.exr\n\n\
         PNG output is linear RGB scaled by the exposure and encoded as 8-bit sRGB;\n\
         EXR output is the linear values themselves (f32, every channel, no exposure);\n\
         stored row 0 is the top row of the image."
@@ -24,18 +24,18 @@ use super::parse_angles;
 pub struct Args {
     /// The file.
     pub file: PathBuf,
-    /// Light index into the file's light sampling.
-    #[arg(long, value_name = "I")]
-    pub light: Option<usize>,
-    /// View index into the file's view sampling.
-    #[arg(long, value_name = "J")]
-    pub view: Option<usize>,
     /// Light direction θ,φ in degrees; the nearest sampled light is used.
     #[arg(long, value_name = "θ,φ", value_parser = parse_angles, allow_hyphen_values = true)]
-    pub light_dir: Option<[f64; 2]>,
+    pub light: Option<[f64; 2]>,
     /// View direction θ,φ in degrees; the nearest sampled view is used.
     #[arg(long, value_name = "θ,φ", value_parser = parse_angles, allow_hyphen_values = true)]
-    pub view_dir: Option<[f64; 2]>,
+    pub view: Option<[f64; 2]>,
+    /// Light index into the file's light sampling.
+    #[arg(long, value_name = "I")]
+    pub light_index: Option<usize>,
+    /// View index into the file's view sampling.
+    #[arg(long, value_name = "J")]
+    pub view_index: Option<usize>,
     /// Output image (.png or .exr).
     #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
@@ -127,8 +127,8 @@ fn write_png(
 /// Runs `btf texture`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let info = btf_io::inspect(&args.file)?;
-    let light = pick(&info.lights, args.light, args.light_dir, "light")?;
-    let view = pick(&info.views, args.view, args.view_dir, "view")?;
+    let light = pick(&info.lights, args.light_index, args.light, "light")?;
+    let view = pick(&info.views, args.view_index, args.view, "view")?;
     let ext = args.output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let exr = match ext.as_deref() {
         Some("png") => false,
