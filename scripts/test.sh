@@ -7,11 +7,17 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export OPENBLAS_NUM_THREADS="${OPENBLAS_NUM_THREADS:-2}" RAYON_NUM_THREADS="${RAYON_NUM_THREADS:-2}"
-cargo test --workspace --all-targets
-cargo test --workspace --doc
+# Each stage's wall time on stderr, so a slow stage shows in CI's log.
+stage() {
+    local start=$SECONDS
+    "$@"
+    echo "test.sh: $* took $((SECONDS - start)) s" >&2
+}
+stage cargo test --workspace --all-targets
+stage cargo test --workspace --doc
 # What a new user does in one clone: the demo twice (it resumes), then cargo again.
-./scripts/new-user.sh
+stage ./scripts/new-user.sh
 # The sharded fit and the tiled reconstruction on a real one-node SLURM cluster
 # (scripts/slurm.sh installs and starts it, the run stops it).
-cargo xtask slurm
-./scripts/test-python.sh  # the Python package: its venv, `pip install ./python`, pytest on python/tests
+stage cargo xtask slurm
+stage ./scripts/test-python.sh  # the Python package: its venv, `pip install ./python`, pytest on python/tests
