@@ -12,8 +12,8 @@ use std::path::Path;
 
 use half::f16;
 
-use crate::format::{Crop, Selection};
 use crate::header::{CommonHeader, HeaderOut, Input, Signature, put_u8, put_u32, read_rotations};
+use crate::selection::{Crop, Selection};
 use crate::{Btf, Error, Limits, Progress, Result, write_atomic_with};
 
 /// Scan lines per chunk the writer uses (as btflib).

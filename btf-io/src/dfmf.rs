@@ -12,11 +12,11 @@ use std::path::Path;
 use btf_color::ColorModel;
 use ndarray::{Array1, Array2};
 
-use crate::format::{Crop, Selection};
 use crate::header::{
     CommonHeader, HeaderOut, Input, Signature, put_f32, put_i32, put_u8, put_u32, read_rotations,
 };
 use crate::planes::{self, Factors, Plane, Truncated};
+use crate::selection::{Crop, Selection};
 use crate::{Btf, Error, Limits, Metadata, Progress, Result, Sampling, write_atomic_with};
 
 /// One channel's planes.

@@ -10,9 +10,9 @@ use std::path::Path;
 
 use ndarray::{Array2, ShapeBuilder};
 
-use crate::format::{Crop, Selection};
 use crate::header::{CommonHeader, HeaderOut, Input, Signature, put_u8, put_u32, read_rotations};
 use crate::planes::{self, Factors, Plane, Truncated};
+use crate::selection::{Crop, Selection};
 use crate::{Btf, Error, Limits, Progress, Result, write_atomic_with};
 
 /// A parsed FMF header with the located planes.

@@ -18,6 +18,7 @@ use crate::dfmf::{self, ChannelFactors, DfmfFactors, DfmfHeader};
 use crate::fmf::{self, FmfHeader};
 use crate::header::{CommonHeader, Input, read_common};
 use crate::planes;
+use crate::selection::{Crop, Selection};
 use crate::{Btf, Error, Limits, MaterialSource, Metadata, NoProgress, Progress, Result, Sampling};
 
 /// A BTF file format.
@@ -83,40 +84,6 @@ pub fn color_model_name(number: i32) -> &'static str {
         11 => "Ylog_UdivY_VdivY",
         12 => "SIMPLE_LOG",
         _ => "unknown",
-    }
-}
-
-/// A rectangle of texels: columns `x..x + width`, stored rows `y..y + height` (row 0 on top).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Crop {
-    /// First column.
-    pub x: usize,
-    /// First stored row.
-    pub y: usize,
-    /// Columns.
-    pub width: usize,
-    /// Rows.
-    pub height: usize,
-}
-
-impl Crop {
-    /// The whole `width × height` texture.
-    pub fn full(width: usize, height: usize) -> Self {
-        Crop { x: 0, y: 0, width, height }
-    }
-
-    /// Checks that the crop is non-empty and lies inside a `width × height` texture.
-    pub fn check(&self, width: usize, height: usize) -> Result<()> {
-        let inside =
-            |o: usize, l: usize, max: usize| l > 0 && o.checked_add(l).is_some_and(|e| e <= max);
-        if inside(self.x, self.width, width) && inside(self.y, self.height, height) {
-            Ok(())
-        } else {
-            Err(Error::Argument(format!(
-                "crop {},{},{},{} lies outside the {width}×{height} texture",
-                self.x, self.y, self.width, self.height
-            )))
-        }
     }
 }
 
@@ -501,55 +468,6 @@ fn factors_of<R: Read + Seek>(
         color_model,
         planes,
     })
-}
-
-/// The (light, view) pairs a read decodes: the result's samplings and, per result pair
-/// `v'·nL' + l'`, the file's pair index (`None` when everything is read in file order).
-pub(crate) struct Selection {
-    pub(crate) lights: Sampling,
-    pub(crate) views: Sampling,
-    pub(crate) pairs: Option<Vec<usize>>,
-}
-
-impl Selection {
-    fn new(c: &CommonHeader, lights: Option<&[usize]>, views: Option<&[usize]>) -> Result<Self> {
-        let (nl, nv) = (c.lights.len(), c.views.len());
-        let pick = |s: &Sampling, idx: Option<&[usize]>, what: &str| -> Result<Sampling> {
-            match idx {
-                None => Ok(s.clone()),
-                Some([]) => Err(Error::Argument(format!("an empty {what} selection"))),
-                Some(idx) => {
-                    if let Some(&bad) = idx.iter().find(|&&i| i >= s.len()) {
-                        return Err(Error::Argument(format!(
-                            "{what} index {bad} is out of range (the file has {} {what}s)",
-                            s.len()
-                        )));
-                    }
-                    let dirs = idx.iter().map(|&i| s.direction(i)).collect();
-                    Ok(Sampling::new(format!("{} (selected)", s.name()), dirs))
-                }
-            }
-        };
-        let sel_lights = pick(&c.lights, lights, "light")?;
-        let sel_views = pick(&c.views, views, "view")?;
-        let identity = |idx: Option<&[usize]>, n: usize| {
-            idx.is_none_or(|i| i.len() == n && i.iter().enumerate().all(|(a, &b)| a == b))
-        };
-        let pairs = if identity(lights, nl) && identity(views, nv) {
-            None
-        } else {
-            let all_l: Vec<usize> = (0..nl).collect();
-            let all_v: Vec<usize> = (0..nv).collect();
-            let (ls, vs) = (lights.unwrap_or(&all_l), views.unwrap_or(&all_v));
-            Some(vs.iter().flat_map(|&v| ls.iter().map(move |&l| v * nl + l)).collect())
-        };
-        let (lights, views) = if pairs.is_none() {
-            (c.lights.clone(), c.views.clone())
-        } else {
-            (sel_lights, sel_views)
-        };
-        Ok(Selection { lights, views, pairs })
-    }
 }
 
 /// Runs `f` on about equal parts of `data` on fresh scoped threads, one per rayon thread.

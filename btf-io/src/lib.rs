@@ -38,6 +38,7 @@ mod manifest;
 mod planes;
 mod progress;
 mod sampling;
+mod selection;
 mod source;
 mod ubo2003;
 
@@ -54,8 +55,8 @@ pub use exr::{
     write_exr_image, write_texture_exr,
 };
 pub use format::{
-    Crop, FileInfo, FileSource, Format, ReadOptions, WriteOptions, color_model_name, detect,
-    inspect, parse_header_bytes, read, read_bytes, read_dfmf_factors, read_with, write, write_with,
+    FileInfo, FileSource, Format, ReadOptions, WriteOptions, color_model_name, detect, inspect,
+    parse_header_bytes, read, read_bytes, read_dfmf_factors, read_with, write, write_with,
 };
 pub use header::Signature;
 pub use input::{is_input, note_input, open_input, protect_inputs};
@@ -66,6 +67,7 @@ pub use manifest::{
 };
 pub use progress::{Flow, NoProgress, Progress};
 pub use sampling::Sampling;
+pub use selection::Crop;
 pub use source::{MaterialSource, file_fingerprint};
 pub use ubo2003::{
     Ubo2003Info, Ubo2003Kind, Ubo2003Options, inspect_ubo2003, parse_member_name, read_ubo2003,

@@ -6,8 +6,8 @@ use std::io::{self, Read, Seek, Write};
 use half::f16;
 use ndarray::{Array1, Array2, ArrayView2, ShapeBuilder, s};
 
-use crate::format::{Crop, Selection};
 use crate::header::Input;
+use crate::selection::{Crop, Selection};
 use crate::{Btf, Error, Limits, Result};
 
 /// One stored matrix: `rows × stride` scalars of `scalar` bytes, row-major, at `offset`.

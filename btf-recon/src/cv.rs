@@ -18,8 +18,8 @@ use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use serde::Serialize;
 
+use crate::measured::{measured_basis, measured_mean, pair_rows};
 use crate::patches::PatchGrid;
-use crate::reconstructor::{measured_basis, measured_mean, pair_rows};
 use crate::{Error, Result};
 
 /// Parameters of the K-fold cross-validation.

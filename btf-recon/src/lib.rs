@@ -39,23 +39,26 @@
 //! assert!((full[[5, 1]] - 4.0).abs() < 1e-6 && full[[7, 1]] == 0.0);
 //! ```
 
+mod channels;
 mod cv;
 mod error;
 mod guard;
 mod material;
+mod measured;
 mod measurement;
 mod metrics;
 mod patches;
 mod reconstructor;
 mod tile;
 
+pub use channels::ChannelModels;
 pub use cv::{CrossValidation, CvReport, ModelChoice, choose_model, cross_validate};
 pub use error::{Error, Result};
 pub use guard::{ChannelRanges, Guard, GuardReport, value_range, widen};
 pub use material::{
-    ChannelModels, ChannelReport, Evaluation, ReconParams, ReconReport, evaluate,
-    evaluate_with_projection, project_model11, reconstruct_material, reconstruct_material_rows,
-    reconstruct_model11, reconstruct_model11_rows, sample_pairs,
+    ChannelReport, Evaluation, ReconParams, ReconReport, evaluate, evaluate_with_projection,
+    project_model11, reconstruct_material, reconstruct_material_rows, reconstruct_model11,
+    reconstruct_model11_rows, sample_pairs,
 };
 pub use measurement::{DEFAULT_DIRECTION_TOLERANCE_DEG, Measurement, Noise, match_directions};
 pub use metrics::{

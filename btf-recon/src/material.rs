@@ -8,6 +8,7 @@ use btf_io::{Btf, Limits, NoProgress, Progress};
 use btf_model::LinearModel;
 use serde::Serialize;
 
+use crate::channels::{ChannelModels, check_models};
 use crate::cv::CvReport;
 use crate::guard::{Guard, GuardReport, clamp_values, zero_negative_rgb};
 use crate::measurement::{Measurement, Noise};
@@ -15,10 +16,6 @@ use crate::metrics::{self, ChannelErrors};
 use crate::patches::{DEFAULT_BATCH_BYTES, PatchGrid};
 use crate::reconstructor::{Reconstructor, SolveInfo, Solver, project_into};
 use crate::{Error, Result};
-
-/// A cluster's three channel models in colour-model-11 order (`log_y`, `u_over_y`,
-/// `v_over_y`). The channels may use different kinds or sizes of model.
-pub type ChannelModels<'a> = [&'a dyn LinearModel; 3];
 
 /// Parameters of a material reconstruction.
 #[derive(Debug, Clone, PartialEq)]
@@ -62,41 +59,6 @@ pub struct ChannelReport {
     pub solve: SolveInfo,
     /// The cross-validation curve, for [`Solver::RidgeCv`].
     pub cross_validation: Option<CvReport>,
-}
-
-pub(crate) fn check_models(
-    models: &ChannelModels<'_>,
-    lights: &btf_io::Sampling,
-    views: &btf_io::Sampling,
-) -> Result<()> {
-    for (c, model) in models.iter().enumerate() {
-        let want = ModelChannel::ALL[c];
-        if model.channel() != want {
-            return Err(Error::Mismatch(format!(
-                "model {c} describes {}, expected {}",
-                model.channel().name(),
-                want.name()
-            )));
-        }
-        // Directions are compared to 1e-6 rad: samplings written to files in f32 survive.
-        if !model.lights().same_directions(lights, 1e-6)
-            || !model.views().same_directions(views, 1e-6)
-        {
-            return Err(Error::Mismatch(format!(
-                "the {} model is defined on {}×{} directions ({} / {}), the data on {}×{} ({} / {})",
-                want.name(),
-                model.lights().len(),
-                model.views().len(),
-                model.lights().name(),
-                model.views().name(),
-                lights.len(),
-                views.len(),
-                lights.name(),
-                views.name()
-            )));
-        }
-    }
-    Ok(())
 }
 
 fn model11_names() -> Vec<String> {

@@ -312,7 +312,7 @@ pub fn projection_errors(
     batch_bytes: usize,
     progress: &dyn btf_io::Progress,
 ) -> Result<ChannelErrors> {
-    crate::material::check_models(models, truth.lights(), truth.views())?;
+    crate::channels::check_models(models, truth.lights(), truth.views())?;
     let mut errors = [0.0; 3];
     for (c, model) in models.iter().enumerate() {
         errors[c] = projection_error(*model, truth, c, batch_bytes, progress)?;

@@ -21,6 +21,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::fast::FastKappa;
+use crate::kappa::{KappaTracker, NaiveKappa};
 use crate::{Budget, MeasurementStrategy, PairRows, Result, SampleSet, StrategyParams};
 
 /// Default step limit of Algorithm 1.
@@ -33,55 +34,6 @@ pub enum Alg1Method {
     Naive,
     /// Eigen-update of the `k×k` Gram matrix: same decisions, far cheaper steps.
     Fast,
-}
-
-/// Evaluates `κ` of the current selection with one slot replaced.
-pub(crate) trait KappaTracker: Send {
-    /// `κ` of the current selection.
-    fn kappa(&self) -> f64;
-    /// `κ` of the selection with `slot` replaced by pair `added` (remembered for commit).
-    fn propose(&mut self, slot: usize, added: usize) -> Result<f64>;
-    /// Makes the last proposal the current selection.
-    fn commit(&mut self) -> Result<()>;
-    /// Tuning of the fast tracker (columns of pending updates before a rebase).
-    fn set_pending_limit(&mut self, _limit: usize) -> Result<()> {
-        Ok(())
-    }
-}
-
-struct NaiveKappa {
-    rows: Arc<PairRows>,
-    selected: Vec<usize>,
-    kappa: f64,
-    pending: Option<(usize, usize, f64)>,
-}
-
-impl NaiveKappa {
-    fn new(rows: Arc<PairRows>, selected: &[usize]) -> Result<Self> {
-        let kappa = rows.kappa_svd(selected)?;
-        Ok(NaiveKappa { rows, selected: selected.to_vec(), kappa, pending: None })
-    }
-}
-
-impl KappaTracker for NaiveKappa {
-    fn kappa(&self) -> f64 {
-        self.kappa
-    }
-    fn propose(&mut self, slot: usize, added: usize) -> Result<f64> {
-        let old = std::mem::replace(&mut self.selected[slot], added);
-        let k = self.rows.kappa_svd(&self.selected);
-        self.selected[slot] = old;
-        let k = k?;
-        self.pending = Some((slot, added, k));
-        Ok(k)
-    }
-    fn commit(&mut self) -> Result<()> {
-        if let Some((slot, added, k)) = self.pending.take() {
-            self.selected[slot] = added;
-            self.kappa = k;
-        }
-        Ok(())
-    }
 }
 
 /// What one step of Algorithm 1 did.

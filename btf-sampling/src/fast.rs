@@ -41,7 +41,7 @@ use std::sync::Arc;
 
 use ndarray::{Array1, Array2, ArrayView2, ShapeBuilder, s};
 
-use crate::alg1::KappaTracker;
+use crate::kappa::KappaTracker;
 use crate::rows::kappa_from_extremes;
 use crate::{PairRows, Result};
 

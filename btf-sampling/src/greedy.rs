@@ -23,8 +23,8 @@ use ndarray::{Array2, ShapeBuilder};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::alg1::KappaTracker;
 use crate::fast::FastKappa;
+use crate::kappa::KappaTracker;
 use crate::{Budget, MeasurementStrategy, PairRows, Result, SampleSet, StrategyParams};
 
 /// Default refinement proposals.

@@ -33,10 +33,12 @@
 //! ```
 
 pub mod alg1;
+mod by_name;
 mod error;
 #[doc(hidden)]
 pub mod fast;
 pub mod greedy;
+mod kappa;
 pub mod plot;
 pub mod pmap;
 pub mod product;
@@ -45,9 +47,10 @@ mod rows;
 mod set;
 mod strategy;
 
+pub use by_name::{STRATEGY_NAMES, strategy_by_name};
 pub use error::{Error, Result};
 pub use rows::{PairRows, kappa_of_gram};
 pub use set::{
     Cost, DIRECTION_TOLERANCE_DEG, ModelIdentity, PairDirections, SampleSet, SampleSetFile,
 };
-pub use strategy::{Budget, MeasurementStrategy, STRATEGY_NAMES, StrategyParams, strategy_by_name};
+pub use strategy::{Budget, MeasurementStrategy, StrategyParams};

@@ -1,14 +1,9 @@
-//! The strategy trait, budgets, and choosing a strategy by name.
+//! The strategy trait, its parameters and budgets.
 
 use btf_io::Progress;
 use btf_model::LinearModel;
 use serde::{Deserialize, Serialize};
 
-use crate::alg1::{Alg1, Alg1Method};
-use crate::greedy::Greedy;
-use crate::pmap::ParabolicMap;
-use crate::product::Product;
-use crate::random::RandomSampling;
 use crate::{Error, PairRows, Result, SampleSet};
 
 /// How much a strategy may measure.
@@ -90,39 +85,4 @@ pub struct StrategyParams {
     /// Stop after this many proposals in a row are rejected (default: no such rule for
     /// Algorithm 1 and the product optimisation; 50 for greedy's refinement).
     pub patience: Option<usize>,
-}
-
-/// The names [`strategy_by_name`] knows (`pmapN` for any grid `N`; `pmap7` listed).
-pub const STRATEGY_NAMES: [&str; 6] =
-    ["alg1", "alg1-naive", "pmap7", "product", "greedy", "random"];
-
-/// A strategy by name: `alg1` (fast Algorithm 1), `alg1-naive` (SVD every step), `pmapN`
-/// (`N×N` parabolic grid, `pmap7` the paper's), `product` (dome-aware light × camera
-/// subsets), `greedy` (greedy growth + refinement), `random`.
-///
-/// # Errors
-/// [`Error::Parameter`] for an unknown name or a grid size outside `1..=64`.
-pub fn strategy_by_name(
-    name: &str,
-    params: &StrategyParams,
-) -> Result<Box<dyn MeasurementStrategy>> {
-    Ok(match name {
-        "alg1" => Box::new(Alg1::new(Alg1Method::Fast, params)),
-        "alg1-naive" => Box::new(Alg1::new(Alg1Method::Naive, params)),
-        "product" => Box::new(Product::new(params)),
-        "greedy" => Box::new(Greedy::new(params)),
-        "random" => Box::new(RandomSampling),
-        _ => {
-            let grid = name.strip_prefix("pmap").and_then(|g| g.parse::<usize>().ok());
-            match grid {
-                Some(g) if (1..=64).contains(&g) => Box::new(ParabolicMap::new(g)),
-                _ => {
-                    return Err(Error::Parameter(format!(
-                        "unknown strategy {name:?}; known: {} (pmapN for any grid N in 1..=64)",
-                        STRATEGY_NAMES.join(", ")
-                    )));
-                }
-            }
-        }
-    })
 }
