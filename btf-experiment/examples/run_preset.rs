@@ -4,8 +4,8 @@
 
 use std::time::Instant;
 
+use btf_core::NoProgress;
 use btf_experiment::{ExperimentReport, Preset, run_experiment, write_report};
-use btf_io::NoProgress;
 use btf_synth::Class;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use btf_io::{Btf, Progress, Sampling};
+use btf_core::{Btf, Progress, Sampling};
 use btf_render::{Camera, Light, Scene, Shape};
 use btf_sampling::SampleSet;
 use image::{Rgb, RgbImage};
@@ -251,7 +251,7 @@ fn texture_image(btf: &Btf, light: usize, view: usize) -> RgbImage {
 
 /// The direction of a sampling closest to inclination `theta_deg` at azimuth 0.
 fn nearest_index(sampling: &Sampling, theta_deg: f64) -> usize {
-    sampling.nearest(&btf_io::Direction::from_degrees(theta_deg, 0.0)).map_or(0, |(i, _)| i)
+    sampling.nearest(&btf_core::Direction::from_degrees(theta_deg, 0.0)).map_or(0, |(i, _)| i)
 }
 
 /// A grouped bar chart of errors (percent) per class: one group per class, one bar per
@@ -409,7 +409,7 @@ pub fn plot_errors(
         );
     }
     svg.push_str("</svg>\n");
-    btf_io::write_atomic(svg_path, svg.as_bytes())?;
+    btf_core::write_atomic(svg_path, svg.as_bytes())?;
     save_png(png_path, &png)
         .map_err(|e| Error::Figure { path: png_path.display().to_string(), what: e.to_string() })
 }
@@ -606,7 +606,7 @@ pub fn plot_lines(
         );
     }
     svg.push_str("</svg>\n");
-    btf_io::write_atomic(svg_path, svg.as_bytes())?;
+    btf_core::write_atomic(svg_path, svg.as_bytes())?;
     save_png(png_path, &png)
         .map_err(|e| Error::Figure { path: png_path.display().to_string(), what: e.to_string() })
 }

@@ -32,7 +32,7 @@ pub use stage::{StageStat, Stopwatch};
 pub enum Error {
     /// File or data problem.
     #[error(transparent)]
-    Io(#[from] btf_io::Error),
+    Io(#[from] btf_core::Error),
     /// Database generation failed.
     #[error(transparent)]
     Synth(#[from] btf_synth::Error),

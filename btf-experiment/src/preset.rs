@@ -13,7 +13,7 @@ pub struct Preset {
     pub name: String,
     /// Crop size in texels (square).
     pub size: usize,
-    /// Angular sampling of lights and views (`btf_io::Sampling::by_name`).
+    /// Angular sampling of lights and views (`btf_core::Sampling::by_name`).
     pub sampling: String,
     /// Classes to run, in order.
     #[serde(serialize_with = "class_ids")]

@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use btf_io::Sampling;
+use btf_core::Sampling;
 use serde::Serialize;
 
 use crate::{ClassResult, PAPER_TABLE1, PAPER_TABLE2, Preset, Result, StageStat, figures};
@@ -416,7 +416,7 @@ impl ExperimentReport {
 /// `dir` (figure-4 renderings are written during the run, see [`crate::run_class`]).
 pub fn write_report(dir: &Path, report: &ExperimentReport) -> Result<()> {
     let figures_dir = dir.join("figures");
-    std::fs::create_dir_all(&figures_dir).map_err(|e| btf_io::Error::io(&figures_dir, e))?;
+    std::fs::create_dir_all(&figures_dir).map_err(|e| btf_core::Error::io(&figures_dir, e))?;
     let sampling = Sampling::by_name(&report.preset.sampling);
     for c in &report.classes {
         for (model, list) in [("abrdf", &c.abrdf_samplings), ("abtf", &c.abtf_samplings)] {
@@ -484,13 +484,13 @@ pub fn write_report(dir: &Path, report: &ExperimentReport) -> Result<()> {
                 )?;
             }
         }
-        btf_io::write_atomic(&dir.join("sweeps.csv"), report.csv_sweeps().as_bytes())?;
+        btf_core::write_atomic(&dir.join("sweeps.csv"), report.csv_sweeps().as_bytes())?;
     }
-    btf_io::write_atomic(&dir.join("table1.csv"), report.csv_table1().as_bytes())?;
-    btf_io::write_atomic(&dir.join("table2.csv"), report.csv_table2().as_bytes())?;
+    btf_core::write_atomic(&dir.join("table1.csv"), report.csv_table1().as_bytes())?;
+    btf_core::write_atomic(&dir.join("table2.csv"), report.csv_table2().as_bytes())?;
     let json =
         serde_json::to_string_pretty(report).map_err(|e| crate::Error::Parameter(e.to_string()))?;
-    btf_io::write_atomic(&dir.join("results.json"), json.as_bytes())?;
-    btf_io::write_atomic(&dir.join("report.md"), report.markdown().as_bytes())?;
+    btf_core::write_atomic(&dir.join("results.json"), json.as_bytes())?;
+    btf_core::write_atomic(&dir.join("report.md"), report.markdown().as_bytes())?;
     Ok(())
 }

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use btf_color::ModelChannel;
-use btf_io::{Btf, Flow, MaterialSource, Progress, Sampling};
+use btf_core::{Btf, Flow, MaterialSource, Progress, Sampling};
 use btf_model::{
     ChannelModel, ClusterFitParams, ClusterModel, FitOutcome, Fitter, LinearModel, ModelKind,
     fit_cluster,
@@ -51,7 +51,7 @@ impl MaterialSource for MemorySource {
     fn name(&self, index: usize) -> String {
         self.names[index].clone()
     }
-    fn load(&self, index: usize) -> btf_io::Result<Btf> {
+    fn load(&self, index: usize) -> btf_core::Result<Btf> {
         Ok(self.materials[index].clone())
     }
 }

@@ -10,14 +10,13 @@ use std::io::{Read, Seek};
 use std::path::Path;
 
 use btf_color::ColorModel;
-use ndarray::{Array1, Array2};
 
 use crate::header::{
     CommonHeader, HeaderOut, Input, Signature, put_f32, put_i32, put_u8, put_u32, read_rotations,
 };
 use crate::planes::{self, Factors, Plane, Truncated};
 use crate::selection::{Crop, Selection};
-use crate::{Btf, Error, Limits, Metadata, Progress, Result, Sampling, write_atomic_with};
+use crate::{Btf, ChannelFactors, DfmfFactors, Error, Limits, Progress, Result, write_atomic_with};
 
 /// One channel's planes.
 #[derive(Debug, Clone)]
@@ -180,40 +179,6 @@ pub(crate) fn read_data<R: Read + Seek>(
     }
     progress.finish();
     Ok(btf)
-}
-
-/// A DFMF file's content in factorised form: per channel `d_c = U_c · SxV_cᵀ`, then the
-/// colour model. Written by [`write_dfmf_factors`] (what [`crate::write`] builds from a
-/// BTF), read without the product by [`crate::read_dfmf_factors`].
-#[derive(Debug, Clone)]
-pub struct DfmfFactors {
-    /// Texels per row.
-    pub width: usize,
-    /// Rows.
-    pub height: usize,
-    /// Channel names for the meta-data block (the decoded channels, e.g. `R`,`G`,`B`).
-    pub channels: Vec<String>,
-    /// Light directions.
-    pub lights: Sampling,
-    /// View directions.
-    pub views: Sampling,
-    /// The meta-data block.
-    pub metadata: Metadata,
-    /// How the decorrelated channels become RGB (model 11 for what this crate writes).
-    pub color_model: ColorModel,
-    /// One factorisation per channel.
-    pub planes: Vec<ChannelFactors>,
-}
-
-/// One channel of a [`DfmfFactors`].
-#[derive(Debug, Clone)]
-pub struct ChannelFactors {
-    /// Singular values (informational; decoders ignore them), `K_c`.
-    pub s: Array1<f32>,
-    /// `n × K_c`, row `v·nL + l`.
-    pub u: Array2<f32>,
-    /// `W·H × K_c`, row `y·W + x`, right singular vectors scaled by `s`.
-    pub sxv: Array2<f32>,
 }
 
 /// Writes a DFMF file from its factors: standard orientation, f16 planes unless a value of

@@ -14,12 +14,15 @@ use std::path::{Path, PathBuf};
 use btf_color::{ColorModel, EPSILON, ModelChannel};
 
 use crate::bdi::{self, BdiHeader};
-use crate::dfmf::{self, ChannelFactors, DfmfFactors, DfmfHeader};
+use crate::dfmf::{self, DfmfHeader};
 use crate::fmf::{self, FmfHeader};
 use crate::header::{CommonHeader, Input, read_common};
 use crate::planes;
 use crate::selection::{Crop, Selection};
-use crate::{Btf, Error, Limits, MaterialSource, Metadata, NoProgress, Progress, Result, Sampling};
+use crate::{
+    Btf, ChannelFactors, DfmfFactors, Error, Limits, MaterialSource, Metadata, NoProgress,
+    Progress, Result, Sampling,
+};
 
 /// A BTF file format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

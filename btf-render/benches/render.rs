@@ -1,6 +1,6 @@
 //! Rendering throughput: pixels per second of a dome151 BTF on a sphere.
 
-use btf_io::{Btf, Limits, NoProgress, Sampling};
+use btf_core::{Btf, Limits, NoProgress, Sampling};
 use btf_render::{Scene, Shape, render};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 

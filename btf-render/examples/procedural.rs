@@ -8,7 +8,7 @@
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
-use btf_io::{Btf, Direction, Limits, NoProgress, Sampling};
+use btf_core::{Btf, Direction, Limits, NoProgress, Sampling};
 use btf_render::{Camera, Light, Scene, Shape, render};
 
 /// A weave: threads along x and y alternate over and under; each texel has a normal

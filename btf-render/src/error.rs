@@ -4,7 +4,7 @@
 pub enum Error {
     /// Writing an image failed (the path is in the inner error).
     #[error(transparent)]
-    Io(#[from] btf_io::Error),
+    Io(#[from] btf_core::Error),
     /// A sampling that cannot be triangulated.
     #[error("sampling {name}: {what}")]
     Sampling {
@@ -22,7 +22,7 @@ pub enum Error {
     /// Scene parameters out of range.
     #[error("invalid scene: {0}")]
     Scene(String),
-    /// The caller's [`btf_io::Progress`] asked to stop.
+    /// The caller's [`btf_core::Progress`] asked to stop.
     #[error("rendering was cancelled")]
     Cancelled,
 }

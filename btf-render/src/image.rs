@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::Path;
 
-use btf_io::write_atomic_with;
+use btf_core::write_atomic_with;
 
 use crate::{Error, Result};
 

@@ -15,7 +15,7 @@
 //! barycentric coordinates, and linear functions of the parabolic coordinates are
 //! reproduced exactly.
 
-use btf_io::{Direction, Sampling};
+use btf_core::{Direction, Sampling};
 
 use crate::{Error, Result};
 

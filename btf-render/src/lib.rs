@@ -13,7 +13,7 @@
 //! irradiance only.
 //!
 //! ```
-//! use btf_io::{Btf, Limits, NoProgress, Sampling};
+//! use btf_core::{Btf, Limits, NoProgress, Sampling};
 //! use btf_render::{render, Scene, Shape};
 //! let dome = Sampling::regular_hemisphere(3, 8);
 //! let mut btf = Btf::zeros(2, 2, Btf::rgb_names(), dome.clone(), dome, &Limits::default()).unwrap();

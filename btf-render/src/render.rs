@@ -2,7 +2,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use btf_io::{Btf, Direction, Flow, Progress};
+use btf_core::{Btf, Direction, Flow, Progress};
 use rayon::prelude::*;
 
 use crate::scene::CameraFrame;

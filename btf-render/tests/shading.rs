@@ -3,7 +3,7 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use btf_io::{Btf, Direction, Flow, NoProgress, Progress, Sampling};
+use btf_core::{Btf, Direction, Flow, NoProgress, Progress, Sampling};
 use btf_render::{BtfSampler, Camera, Error, Light, Scene, Shape, render};
 
 type V = [f64; 3];

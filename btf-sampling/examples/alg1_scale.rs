@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use btf_color::ModelChannel;
-use btf_io::Sampling;
+use btf_core::Sampling;
 use btf_model::{ChannelModel, ModelKind};
 use btf_sampling::PairRows;
 use btf_sampling::alg1::{Alg1Method, Alg1Run};

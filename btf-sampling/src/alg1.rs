@@ -15,7 +15,7 @@
 
 use std::sync::Arc;
 
-use btf_io::{Flow, Progress};
+use btf_core::{Flow, Progress};
 use btf_model::LinearModel;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -25,7 +25,7 @@ pub enum Error {
     Stopped(String),
     /// A file-level problem.
     #[error(transparent)]
-    Io(#[from] btf_io::Error),
+    Io(#[from] btf_core::Error),
     /// A numerical failure from the linear-algebra layer.
     #[error(transparent)]
     Linalg(#[from] btf_linalg::Error),

@@ -17,7 +17,7 @@
 
 use std::sync::Arc;
 
-use btf_io::{Flow, Progress};
+use btf_core::{Flow, Progress};
 use btf_model::LinearModel;
 use ndarray::{Array2, ShapeBuilder};
 use rand::{Rng, SeedableRng};

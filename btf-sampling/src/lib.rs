@@ -18,7 +18,7 @@
 //! ```
 //! use btf_sampling::{Budget, strategy_by_name, StrategyParams};
 //! # use btf_model::{ChannelModel, ModelKind};
-//! # use btf_io::{Sampling, NoProgress};
+//! # use btf_core::{Sampling, NoProgress};
 //! # use ndarray::{Array1, Array2, ShapeBuilder};
 //! let dome = Sampling::regular_hemisphere(2, 6);
 //! let n = dome.len() * dome.len();

@@ -8,7 +8,7 @@
 
 use std::collections::BTreeMap;
 
-use btf_io::Direction;
+use btf_core::Direction;
 
 use crate::SampleSetFile;
 

@@ -14,7 +14,7 @@
 //! it first, and a sampling with at least as many directions as centres yields exactly
 //! one direction per centre (with fewer, every direction once).
 
-use btf_io::{Direction, Progress, Sampling};
+use btf_core::{Direction, Progress, Sampling};
 use btf_model::LinearModel;
 
 use crate::{Budget, Error, MeasurementStrategy, PairRows, Result, SampleSet};

@@ -16,7 +16,7 @@
 //!
 //! Stopping rule: `steps` proposals (default 400) or `patience` rejections in a row.
 
-use btf_io::{Flow, Progress, Sampling};
+use btf_core::{Flow, Progress, Sampling};
 use btf_model::LinearModel;
 use ndarray::Array2;
 use rand::{Rng, SeedableRng};
@@ -56,7 +56,9 @@ pub fn spread_subset(sampling: &Sampling, count: usize) -> Vec<usize> {
         }
     }
     let dirs = sampling.directions();
-    let Some((first, _)) = sampling.nearest(&btf_io::Direction::NORMAL) else { return Vec::new() };
+    let Some((first, _)) = sampling.nearest(&btf_core::Direction::NORMAL) else {
+        return Vec::new();
+    };
     let mut chosen = vec![first];
     let mut dist: Vec<f64> = dirs.iter().map(|d| d.angle_to(&dirs[first])).collect();
     while chosen.len() < count {

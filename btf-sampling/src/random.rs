@@ -1,6 +1,6 @@
 //! The random baseline: `ns` distinct pairs drawn uniformly.
 
-use btf_io::Progress;
+use btf_core::Progress;
 use btf_model::LinearModel;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -3,7 +3,7 @@
 use std::collections::BTreeSet;
 use std::path::Path;
 
-use btf_io::{Direction, Sampling};
+use btf_core::{Direction, Sampling};
 use btf_model::{LinearModel, ModelKind};
 use serde::{Deserialize, Serialize};
 
@@ -356,8 +356,8 @@ impl SampleSetFile {
     /// [`Error::Io`] if it cannot be read, else as [`SampleSetFile::from_json`].
     pub fn read(path: &Path) -> Result<Self> {
         let mut text = String::new();
-        std::io::Read::read_to_string(&mut btf_io::open_input(path)?, &mut text)
-            .map_err(|e| btf_io::Error::io(path, e))?;
+        std::io::Read::read_to_string(&mut btf_core::open_input(path)?, &mut text)
+            .map_err(|e| btf_core::Error::io(path, e))?;
         Self::from_json(&text, path)
     }
 
@@ -366,7 +366,7 @@ impl SampleSetFile {
     /// # Errors
     /// [`Error::Io`] if it cannot be written.
     pub fn write(&self, path: &Path) -> Result<()> {
-        btf_io::write_atomic(path, self.to_json().as_bytes())?;
+        btf_core::write_atomic(path, self.to_json().as_bytes())?;
         Ok(())
     }
 }

@@ -1,6 +1,6 @@
 //! The strategy trait, its parameters and budgets.
 
-use btf_io::Progress;
+use btf_core::Progress;
 use btf_model::LinearModel;
 use serde::{Deserialize, Serialize};
 

@@ -4,7 +4,7 @@ mod common;
 
 use std::sync::Arc;
 
-use btf_io::NoProgress;
+use btf_core::NoProgress;
 use btf_model::{LinearModel, ModelKind};
 use btf_sampling::alg1::{Alg1Method, Alg1Run};
 use btf_sampling::{Budget, Error, PairRows, StrategyParams, strategy_by_name};

@@ -5,7 +5,7 @@ mod common;
 use std::collections::BTreeSet;
 use std::path::Path;
 
-use btf_io::{Direction, NoProgress, Sampling};
+use btf_core::{Direction, NoProgress, Sampling};
 use btf_model::{LinearModel, ModelKind};
 use btf_sampling::pmap::ParabolicMap;
 use btf_sampling::{

@@ -1,7 +1,7 @@
 //! Generation speed: direction-pair samples per second (all three channels) for a crop at
 //! the Bonn dome's 151×151 directions, the database's default sampling.
 
-use btf_io::{NoProgress, Sampling};
+use btf_core::{NoProgress, Sampling};
 use btf_synth::{Class, MaterialSpec, SynthOptions, generate};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 

@@ -1,6 +1,6 @@
 //! Development overview: all 12 members of each class at (light 45°, view 0°) and
 //! (light 75°, view 45°), one PNG per class: `members OUT_DIR [SIZE] [CLASS…]`.
-use btf_io::{Direction, NoProgress, Sampling};
+use btf_core::{Direction, NoProgress, Sampling};
 use btf_synth::*;
 use image::{Rgb, RgbImage};
 

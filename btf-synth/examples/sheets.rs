@@ -1,7 +1,7 @@
 //! Writes a contact sheet per class (or for the materials named on the command line) into
 //! a directory: `cargo run --release -p btf-synth --example sheets -- OUT_DIR [SIZE] [NAMES…]`.
 
-use btf_io::NoProgress;
+use btf_core::NoProgress;
 use btf_synth::sheet::{contact_sheet, sheet_samplings};
 use btf_synth::{Class, MaterialSpec, SynthOptions, generate};
 

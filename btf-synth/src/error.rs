@@ -26,7 +26,7 @@ pub enum Error {
     Cancelled,
     /// Allocating or building the BTF failed (size limits).
     #[error(transparent)]
-    Io(#[from] btf_io::Error),
+    Io(#[from] btf_core::Error),
 }
 
 /// Result type of `btf-synth`.

@@ -22,7 +22,7 @@
 //! sampling on any thread count.
 //!
 //! ```
-//! use btf_io::{NoProgress, Sampling};
+//! use btf_core::{NoProgress, Sampling};
 //! use btf_synth::{generate, Class, MaterialSpec, SynthOptions};
 //! let hemi = Sampling::by_name("hemi1x4").unwrap();
 //! let spec = MaterialSpec::new(Class::Gravel, 12, 4);
@@ -46,7 +46,7 @@ pub use maps::{AlbedoStats, HeightField, HeightStats, MaterialMaps, Surface};
 pub use render::{SensorNoise, SynthOptions, horizon_elevation, render, trace_view_ray};
 pub use source::ClassSource;
 
-use btf_io::{Btf, Progress, Sampling};
+use btf_core::{Btf, Progress, Sampling};
 
 /// Generates one material of the database at the given samplings.
 ///

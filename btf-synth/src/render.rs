@@ -19,7 +19,7 @@
 use std::f32::consts::{PI, TAU};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use btf_io::{Btf, Flow, Limits, Progress, Sampling};
+use btf_core::{Btf, Flow, Limits, Progress, Sampling};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;

@@ -2,7 +2,7 @@
 //! toward grazing along the columns, the view tilting along the rows — tone-mapped and
 //! labelled, so that a person can see shadows lengthen and the surface shift.
 
-use btf_io::{Btf, Direction, Sampling};
+use btf_core::{Btf, Direction, Sampling};
 use image::{Rgb, RgbImage};
 
 use crate::{Error, Result};

@@ -1,14 +1,14 @@
 //! The database as a stream: materials of a class generated one at a time on demand.
 
-use btf_io::{Btf, MaterialSource, NoProgress, Sampling};
+use btf_core::{Btf, MaterialSource, NoProgress, Sampling};
 
 use crate::{Class, MaterialSpec, SynthOptions, generate};
 
-/// Materials of one class, generated on demand through [`btf_io::MaterialSource`], so that
+/// Materials of one class, generated on demand through [`btf_core::MaterialSource`], so that
 /// fitting code never needs the database on disk.
 ///
 /// ```
-/// use btf_io::{MaterialSource, Sampling};
+/// use btf_core::{MaterialSource, Sampling};
 /// use btf_synth::{Class, ClassSource};
 /// let hemi = Sampling::by_name("hemi1x4").unwrap();
 /// let train = ClassSource::training(Class::Cloth, 4, hemi.clone(), hemi);
@@ -91,7 +91,7 @@ impl MaterialSource for ClassSource {
 
     /// Class, member, size, seed, both samplings (name, count and a hash of the
     /// directions), the rendering options and the generator's version.
-    fn fingerprint(&self, index: usize) -> btf_io::Result<serde_json::Value> {
+    fn fingerprint(&self, index: usize) -> btf_core::Result<serde_json::Value> {
         let spec = self.spec(index);
         let sampling = |s: &Sampling| {
             let text = serde_json::to_string(s).expect("plain data serialise");
@@ -113,13 +113,13 @@ impl MaterialSource for ClassSource {
         }))
     }
 
-    fn load(&self, index: usize) -> btf_io::Result<Btf> {
+    fn load(&self, index: usize) -> btf_core::Result<Btf> {
         let spec = self.spec(index);
         log::info!("generating {}", spec.name());
         generate(&spec, &self.lights, &self.views, &self.options, &NoProgress).map_err(
             |e| match e {
                 crate::Error::Io(e) => e,
-                other => btf_io::Error::Argument(format!("{}: {other}", spec.name())),
+                other => btf_core::Error::Argument(format!("{}: {other}", spec.name())),
             },
         )
     }

@@ -1,7 +1,7 @@
 //! The renderer's effects exist and have the predicted size: closed forms on flat
 //! surfaces, shadows, parallax, inter-reflection, determinism, and class statistics.
 
-use btf_io::{Btf, Direction, NoProgress, Sampling};
+use btf_core::{Btf, Direction, NoProgress, Sampling};
 use btf_synth::{
     Class, ClassSource, HeightField, MaterialMaps, MaterialSpec, SensorNoise, Surface,
     SynthOptions, generate, material_maps, render,
@@ -324,7 +324,7 @@ fn classes_differ_in_relief_and_reflectance_statistics() {
 
 #[test]
 fn class_source_streams_named_members() {
-    use btf_io::MaterialSource;
+    use btf_core::MaterialSource;
     let hemi = Sampling::by_name("hemi1x4").unwrap();
     let src = ClassSource::held_out(Class::WallTile, 4, hemi.clone(), hemi.clone());
     assert_eq!((src.len(), src.name(0).as_str()), (1, "wall-tile12"));

@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use btf_color::ModelChannel;
-use btf_io::Sampling;
+use btf_core::Sampling;
 use btf_model::{ChannelModel, ModelKind};
 use ndarray::{Array1, Array2, ShapeBuilder};
 use rand::Rng;

@@ -14,6 +14,7 @@ use super::workspace::workspace_root;
 const CRATES: &[&str] = &[
     "btf-cli",
     "btf-color",
+    "btf-core",
     "btf-experiment",
     "btf-io",
     "btf-linalg",

@@ -11,17 +11,21 @@ fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
     BTreeMap::from([
         ("btf-color", &[][..]),
         ("btf-linalg", &[][..]),
-        ("btf-io", &["btf-color", "btf-linalg"][..]),
-        ("btf-synth", &["btf-io", "btf-color"][..]),
-        ("btf-model", &["btf-io", "btf-color", "btf-linalg"][..]),
-        ("btf-sampling", &["btf-model", "btf-io", "btf-color", "btf-linalg"][..]),
-        ("btf-recon", &["btf-model", "btf-sampling", "btf-io", "btf-color", "btf-linalg"][..]),
-        ("btf-render", &["btf-io", "btf-color"][..]),
+        ("btf-core", &["btf-color"][..]),
+        ("btf-io", &["btf-core", "btf-color", "btf-linalg"][..]),
+        ("btf-synth", &["btf-core", "btf-color"][..]),
+        ("btf-model", &["btf-io", "btf-core", "btf-color", "btf-linalg"][..]),
+        ("btf-sampling", &["btf-model", "btf-core", "btf-color", "btf-linalg"][..]),
+        (
+            "btf-recon",
+            &["btf-model", "btf-sampling", "btf-io", "btf-core", "btf-color", "btf-linalg"][..],
+        ),
+        ("btf-render", &["btf-core", "btf-color"][..]),
         (
             "btf-experiment",
             &[
                 "btf-color",
-                "btf-io",
+                "btf-core",
                 "btf-synth",
                 "btf-model",
                 "btf-sampling",
@@ -34,6 +38,7 @@ fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
             &[
                 "btf-color",
                 "btf-linalg",
+                "btf-core",
                 "btf-io",
                 "btf-synth",
                 "btf-model",
@@ -45,7 +50,15 @@ fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
         ),
         (
             "btf-python",
-            &["btf-color", "btf-io", "btf-synth", "btf-model", "btf-sampling", "btf-recon"][..],
+            &[
+                "btf-color",
+                "btf-core",
+                "btf-io",
+                "btf-synth",
+                "btf-model",
+                "btf-sampling",
+                "btf-recon",
+            ][..],
         ),
         ("xtask", &[][..]),
         (
@@ -53,6 +66,7 @@ fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
             &[
                 "btf-color",
                 "btf-linalg",
+                "btf-core",
                 "btf-io",
                 "btf-synth",
                 "btf-model",
