@@ -13,6 +13,7 @@
 
 mod commands;
 mod progress;
+mod view;
 
 use std::process::ExitCode;
 
@@ -64,6 +65,8 @@ enum Command {
     Abrdf(commands::abrdf::Args),
     /// Render the material on a plane, sphere, cylinder or draped cloth.
     Render(commands::render::Args),
+    /// Serve an interactive viewer (WebGL2) of one file or two side by side.
+    View(commands::view::Args),
     /// Fit a cluster model (ABRDF or ABTF) on the built-in database or on files.
     Fit(commands::fit::Args),
     /// Fit one material of a sharded fit into --checkpoints (`btf fit --material I`).
@@ -151,6 +154,7 @@ fn main() -> ExitCode {
         Command::Texture(args) => commands::texture::run(args),
         Command::Abrdf(args) => commands::abrdf::run(args),
         Command::Render(args) => commands::render::run(args),
+        Command::View(args) => commands::view::run(args),
         Command::Demo(args) => commands::demo::run(args),
         Command::Fit(args) => commands::fit::run(args),
         Command::FitMaterial(args) => commands::fit::run_material(args),

@@ -22,6 +22,7 @@ pub mod sheet;
 pub mod slurm_script;
 pub mod synth;
 pub mod texture;
+pub mod view;
 
 use std::io::Write;
 
