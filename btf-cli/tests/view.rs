@@ -428,3 +428,85 @@ fn the_page_renders_as_btf_render_and_picks_as_btf_abrdf() {
     assert!(peak > 0.0);
     assert!(worst <= 1e-4 * peak, "ABRDF of texel {texel:?}: {worst} against a peak of {peak}");
 }
+
+#[test]
+fn two_files_side_by_side_and_their_difference() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = material(dir.path());
+    // The file against a 4-component DFMF of itself: the same material, visibly not equal.
+    let truncated = dir.path().join("leather4.btf");
+    ok(&["convert", file.to_str().unwrap(), truncated.to_str().unwrap(), "--components", "4"]);
+    let (_server, addr) = serve(&[&file, &truncated]);
+    let (_chromium, mut cdp) = browser(&dir.path().join("profile"));
+    open(&mut cdp, &format!("http://{addr}/?components=32&exposure=3"));
+    let size = 128u32;
+    let set = |cdp: &mut Cdp, layout: &str, diff: u32| {
+        cdp.eval(&format!(
+            "btfViewer.set({{ shape: 'plane', light: [40, 20], camera: [30, -90], size: {size}, \
+             layout: '{layout}', diffScale: {diff} }})"
+        ));
+        screenshot(cdp)
+    };
+    let side = set(&mut cdp, "side", 4);
+    assert_eq!(side.dimensions(), (2 * size, size));
+    let diff = set(&mut cdp, "diff", 4);
+    assert_eq!(diff.dimensions(), (3 * size, size));
+    // The panels A and B are the two files: the same picture up to the truncation, which
+    // the difference panel shows; ×16 of it is brighter than ×4 wherever it is not black.
+    let energy = |img: &image::RgbImage| -> u64 {
+        img.enumerate_pixels()
+            .filter(|(x, _, _)| *x >= 2 * size)
+            .map(|(_, _, p)| p.0.iter().map(|&c| u64::from(c)).sum::<u64>())
+            .sum()
+    };
+    let brighter = set(&mut cdp, "diff", 16);
+    assert!(energy(&diff) > 0, "two different files differ");
+    assert!(energy(&brighter) > energy(&diff), "×16 shows more than ×4");
+    let same: u64 = (0..size)
+        .flat_map(|y| (0..size).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let (a, b) = (diff.get_pixel(x, y).0, diff.get_pixel(x + size, y).0);
+            a.iter().zip(b).map(|(p, q)| u64::from(p.abs_diff(q))).sum::<u64>()
+        })
+        .sum();
+    assert!(same > 0, "panel B shows the second file");
+}
+
+/// Measurements and the README's screenshot, by hand:
+/// `BTF_VIEW_FILES=a.btf[,b.btf] [BTF_VIEW_QUERY=components=16] [BTF_VIEW_SET='{...}']
+/// [BTF_VIEW_SCREENSHOT=viewer.png] cargo test --release -p btf-cli --test view -- --ignored
+/// measure --nocapture`: time to the first frame, then the mean frame time at 512×512.
+#[test]
+#[ignore = "a measurement on files named by BTF_VIEW_FILES"]
+#[allow(clippy::print_stderr)]
+fn measure() {
+    let files: Vec<PathBuf> = std::env::var("BTF_VIEW_FILES")
+        .expect("BTF_VIEW_FILES")
+        .split(',')
+        .map(PathBuf::from)
+        .collect();
+    let files: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
+    let query = std::env::var("BTF_VIEW_QUERY").unwrap_or_else(|_| "components=16".into());
+    let dir = tempfile::tempdir().unwrap();
+    let (_server, addr) = serve(&files);
+    let (_chromium, mut cdp) = browser(&dir.path().join("profile"));
+    let start = Instant::now();
+    open(&mut cdp, &format!("http://{addr}/?{query}"));
+    let wall = start.elapsed().as_secs_f64();
+    let timing = cdp.eval("btfViewer.timing()");
+    eprintln!(
+        "first frame {} ms after navigation ({wall:.2} s from the navigate command)",
+        timing["firstFrameMs"]
+    );
+    cdp.eval("btfViewer.set({ size: 512, layout: 'single', shape: 'sphere' })");
+    let ms = cdp.eval("btfViewer.frameTime(10)");
+    eprintln!("frame time at 512×512: {ms} ms (mean of 10)");
+    if let Ok(set) = std::env::var("BTF_VIEW_SET") {
+        cdp.eval(&format!("btfViewer.set({set})"));
+    }
+    if let Ok(out) = std::env::var("BTF_VIEW_SCREENSHOT") {
+        let shot = cdp.call("Page.captureScreenshot", json!({ "format": "png" }));
+        std::fs::write(&out, base64_decode(shot["data"].as_str().unwrap())).unwrap();
+        eprintln!("wrote {out}");
+    }
+}
