@@ -474,7 +474,7 @@ fn two_files_side_by_side_and_their_difference() {
 
 /// Measurements and the README's screenshot, by hand:
 /// `BTF_VIEW_FILES=a.btf[,b.btf] [BTF_VIEW_QUERY=components=16] [BTF_VIEW_SET='{...}']
-/// [BTF_VIEW_SCREENSHOT=viewer.png] cargo test --release -p btf-cli --test view -- --ignored
+/// [BTF_VIEW_PICK=X,Y] [BTF_VIEW_SCREENSHOT=viewer.png] cargo test --release -p btf-cli --test view -- --ignored
 /// measure --nocapture`: time to the first frame, then the mean frame time at 512×512.
 #[test]
 #[ignore = "a measurement on files named by BTF_VIEW_FILES"]
@@ -504,7 +504,15 @@ fn measure() {
     if let Ok(set) = std::env::var("BTF_VIEW_SET") {
         cdp.eval(&format!("btfViewer.set({set})"));
     }
+    if let Ok(at) = std::env::var("BTF_VIEW_PICK") {
+        cdp.eval(&format!("btfViewer.pick({at})"));
+    }
     if let Ok(out) = std::env::var("BTF_VIEW_SCREENSHOT") {
+        // Tall enough for the whole side column, the ABRDF included.
+        cdp.call(
+            "Emulation.setDeviceMetricsOverride",
+            json!({ "width": 1400, "height": 1160, "deviceScaleFactor": 1, "mobile": false }),
+        );
         let shot = cdp.call("Page.captureScreenshot", json!({ "format": "png" }));
         std::fs::write(&out, base64_decode(shot["data"].as_str().unwrap())).unwrap();
         eprintln!("wrote {out}");
