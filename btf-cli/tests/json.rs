@@ -81,7 +81,9 @@ fn angles_are_clean(key: &str, v: &Value) -> bool {
 fn commands() -> Vec<String> {
     let help = ok(&["--help"]);
     let list = help.split("Commands:").nth(1).expect("a Commands: section");
+    // The rest of the "Commands:" line is empty: the list starts on the next line.
     list.lines()
+        .skip(1)
         .take_while(|l| !l.trim().is_empty())
         .filter_map(|l| l.split_whitespace().next())
         .filter(|c| *c != "help")
@@ -223,8 +225,9 @@ fn every_command_speaks_json_with_one_vocabulary() {
         ],
     );
 
-    // What prints documentation rather than a result: no JSON there.
-    let exempt = ["completions", "man"];
+    // What prints documentation rather than a result, and the viewer's server, which runs
+    // until stopped: no JSON there.
+    let exempt = ["completions", "man", "view"];
     let covered: Vec<&str> = runs.iter().map(|r| r.0).collect();
     for command in commands() {
         assert!(
