@@ -340,22 +340,31 @@ fn base64_decode(s: &str) -> Vec<u8> {
 #[test]
 fn the_page_renders_as_btf_render_and_picks_as_btf_abrdf() {
     let dir = tempfile::tempdir().unwrap();
-    let file = material(dir.path());
-    let (_server, addr) = serve(&[&file]);
+    let bdi = material(dir.path());
+    // The same as a DFMF with every component: the page uses the file's own factors and
+    // decodes colour model 11 on the GPU.
+    let dfmf = dir.path().join("leather.btf");
+    ok(&["convert", bdi.to_str().unwrap(), dfmf.to_str().unwrap()]);
+    let (_server, addr) = serve(&[&bdi, &dfmf]);
     let (_chromium, mut cdp) = browser(&dir.path().join("profile"));
-    // Every component (rank 256) in f32: the factors reproduce the file to f32 rounding,
-    // so what remains to differ is the GPU's arithmetic, not a truncation.
+    // Every component (rank 256) in f32: the factors reproduce the file to f32 rounding
+    // (the BDI's from the SVD; the DFMF's are its stored f16 planes, sent exactly), so
+    // what remains to differ is the GPU's arithmetic, not a truncation.
     open(&mut cdp, &format!("http://{addr}/?components=256&precision=f32&exposure=3"));
     let size = 256;
     let (light, camera, exposure) = ([50.0, -30.0], [35.0, -90.0], 3.0);
-    for shape in ["sphere", "plane"] {
+    assert_eq!(cdp.eval("btfViewer.meta(0).source"), "factorised for viewing");
+    assert_eq!(cdp.eval("btfViewer.meta(1).source"), "the file's factors");
+    assert_eq!(cdp.eval("btfViewer.meta(1).model11"), true);
+    let cases = [(&bdi, false, "sphere"), (&bdi, false, "plane"), (&dfmf, true, "sphere")];
+    for (file, show_b, shape) in cases {
         cdp.eval(&format!(
             "btfViewer.set({{ shape: '{shape}', light: [{}, {}], camera: [{}, {}], exposure: \
-             {exposure}, size: {size}, tiling: 1 }})",
+             {exposure}, size: {size}, tiling: 1, layout: 'single', showB: {show_b} }})",
             light[0], light[1], camera[0], camera[1]
         ));
         let shot = screenshot(&mut cdp);
-        let reference = dir.path().join(format!("{shape}.png"));
+        let reference = dir.path().join(format!("{shape}-{show_b}.png"));
         ok(&[
             "render",
             file.to_str().unwrap(),
@@ -392,12 +401,16 @@ fn the_page_renders_as_btf_render_and_picks_as_btf_abrdf() {
         let pixels = (size * size) as f64;
         assert!(lit as f64 > 0.25 * pixels, "{shape}: the picture is mostly black");
         assert!(off as f64 <= 0.002 * pixels, "{shape}: {off} pixels differ by more than 1 level");
-        if shape == "sphere" {
-            shot.save(dir.path().join("viewer-sphere.png")).unwrap();
-        }
     }
 
-    // A click in the middle of the plane: its texel and ABRDF against `btf abrdf`.
+    // A click on the plane, for each file: its texel and ABRDF against `btf abrdf`.
+    for (file, show_b) in [(&bdi, false), (&dfmf, true)] {
+        cdp.eval(&format!("btfViewer.set({{ shape: 'plane', showB: {show_b} }})"));
+        check_pick(&mut cdp, file, size);
+    }
+}
+
+fn check_pick(cdp: &mut Cdp, file: &Path, size: usize) {
     let picked = cdp.eval(&format!("btfViewer.pick({}, {})", size / 2 + 10, size / 2 - 20));
     let texel = [picked["texel"][0].as_u64().unwrap(), picked["texel"][1].as_u64().unwrap()];
     let truth: Value = serde_json::from_str(&ok(&[

@@ -46,6 +46,7 @@
   struct Mat {
     ivec2 size; int nc; int quads;
     ivec4 lOff; ivec4 vOff; int lReal; int vReal; float lR; float vR; int lGrid; int vGrid;
+    int model11;
   };
   uniform Mat uA; uniform Mat uB;
   uniform sampler2DArray uTexA, uPairA, uTexB, uPairB;
@@ -54,6 +55,8 @@
   uniform vec3 uEye, uForward, uRight, uUp, uLight;
   uniform float uTanHalf, uScale, uTiling, uDiff;
   uniform int uShape, uMode;
+  uniform mat3 uYuvToRgb;
+  uniform float uEpsilon;
   out vec4 outColor;
 
   const float PI = 3.141592653589793;
@@ -226,12 +229,36 @@
   }
   int texel(float t, int n) { return min(int(fract(t * uTiling) * float(n)), n - 1); }
 
+  vec3 decode11(vec3 d) {
+    float ye = exp(d.x);
+    return uYuvToRgb * vec3(ye - uEpsilon, d.y * ye, d.z * ye);
+  }
   vec3 shade(Mat m, sampler2DArray tex, sampler2DArray pairs, sampler2D li, sampler2D vi,
              vec2 uv, vec2 pl, vec2 pv) {
     W wl = weights(li, m.lOff, m.lReal, m.lR, m.lGrid, pl);
     W wv = weights(vi, m.vOff, m.vReal, m.vR, m.vGrid, pv);
     ivec2 tx = ivec2(texel(uv.x, m.size.x), texel(uv.y, m.size.y));
     vec3 out3 = vec3(0);
+    if (m.model11 == 1) {
+      // Colour model 11 is not linear: each sample is decoded, then weighted (btf-io
+      // decodes every stored value before btf-render interpolates).
+      for (int j = 0; j < 3; j++) {
+        if (wv.w[j] == 0.0) continue;
+        for (int i = 0; i < 3; i++) {
+          if (wl.w[i] == 0.0) continue;
+          vec3 d = vec3(0);
+          for (int c = 0; c < 3; c++) {
+            for (int q = 0; q < m.quads; q++) {
+              int layer = c * m.quads + q;
+              d[c] += dot(texelFetch(pairs, ivec3(wl.i[i], wv.i[j], layer), 0),
+                          texelFetch(tex, ivec3(tx, layer), 0));
+            }
+          }
+          out3 += wl.w[i] * wv.w[j] * decode11(d);
+        }
+      }
+      return out3;
+    }
     for (int c = 0; c < m.nc; c++) {
       float acc = 0.0;
       for (int q = 0; q < m.quads; q++) {
@@ -467,6 +494,9 @@
     gl.uniform1f(u(`${name}.vR`), m.vi.radius);
     gl.uniform1i(u(`${name}.lGrid`), m.li.grid);
     gl.uniform1i(u(`${name}.vGrid`), m.vi.grid);
+    gl.uniform1i(u(`${name}.model11`), M.model11 ? 1 : 0);
+    gl.uniformMatrix3fv(u('uYuvToRgb'), true, M.yuv_to_rgb.flat());
+    gl.uniform1f(u('uEpsilon'), M.epsilon);
     const suffix = name.slice(1);
     const bind = (unit, target, tex, sampler) => {
       gl.activeTexture(gl.TEXTURE0 + unit);
@@ -607,6 +637,14 @@
           values[Math.floor(p / M.lights)][p % M.lights][c] += tk * get(m.pairVals, (layer * pairs + p) * 4 + lane);
         }
       }
+    }
+    if (M.model11) {
+      const Y = M.yuv_to_rgb;
+      for (const r of values) r.forEach((d, l) => {
+        const ye = Math.exp(d[0]);
+        const yuv = [ye - M.epsilon, d[1] * ye, d[2] * ye];
+        r[l] = Y.map((rowY) => rowY[0] * yuv[0] + rowY[1] * yuv[1] + rowY[2] * yuv[2]);
+      });
     }
     const shown = values.map((r) => r.map((c) => c.slice()));
     if (M.cosine) {
@@ -781,7 +819,7 @@
     const M = materials[0].meta;
     const sizes = materials.map((m) => `${m.meta.width}×${m.meta.height} texels (crop ${m.meta.crop.join(',')} of ` +
       `${m.meta.file_size.join('×')}), ${m.meta.lights}×${m.meta.views} directions, ` +
-      `${m.meta.components} of ${m.meta.rank} components per channel (${m.meta.precision})`);
+      `${m.meta.components} of ${m.meta.rank} components per channel (${m.meta.source}, ${m.meta.precision})`);
     $('files').innerHTML = '';
     sizes.forEach((s, i) => {
       const d = document.createElement('div');

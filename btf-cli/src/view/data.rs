@@ -50,8 +50,22 @@ pub fn default_crop(width: usize, height: usize, per_texel: usize, budget: usize
     Crop { x: 0, y: 0, width: side, height: side }
 }
 
-/// Reads `path` (any form the tool reads), decoded as `btf render` decodes it, and
-/// factorises each channel to the requested number of components.
+/// Per channel `B_c ≈ P_c · T_cᵀ` (pairs × K_c, texels × K_c), and how the product becomes
+/// linear RGB.
+struct Factors {
+    width: usize,
+    height: usize,
+    channel_names: Vec<String>,
+    lights: Sampling,
+    views: Sampling,
+    planes: Vec<(Vec<f32>, ndarray::Array2<f32>, ndarray::Array2<f32>)>,
+    /// The products are colour model 11 (decoded per sample, as the reader does).
+    model11: bool,
+}
+
+/// Reads `path` and prepares its factors for the page: a DFMF file in RGB or colour model
+/// 11 gives its own (no decoding on the CPU); any other file is read as `btf render`
+/// reads it and factorised per channel to the requested number of components.
 pub fn prepare(
     path: &Path,
     request: &Request,
@@ -63,58 +77,41 @@ pub fn prepare(
     let crop = request.crop.map(|[x, y, width, height]| Crop { x, y, width, height });
     let crop = crop
         .unwrap_or_else(|| default_crop(info.width, info.height, pairs * nc * 4, DEFAULT_BUDGET));
-    let options = ReadOptions { crop: Some(crop), ..ReadOptions::default() };
-    let mut btf = crate::commands::read_btf(path, &options, progress)
-        .with_context(|| format!("reading {}", path.display()))?;
-    if btf.is_model11() {
-        btf.decode_model11()?;
-    }
-    if info.metadata.cosine {
-        // As `btf render`: the reader divided cos θ_l out, the renderer wants it in.
-        btf_render::multiply_cosine(&mut btf);
-    }
-    // The renderer's own check of channels and samplings, before any work.
-    btf_render::BtfSampler::new(&btf).with_context(|| format!("viewing {}", path.display()))?;
-    let (nl, nv, nc) = (btf.lights().len(), btf.views().len(), btf.channel_count());
-    let (w, h) = (btf.width(), btf.height());
-    let rank = pairs.min(w * h);
-    let k = request.components.unwrap_or(DEFAULT_COMPONENTS).clamp(1, rank);
+    let own = info.format == btf_io::Format::Dfmf && matches!(info.color_model, Some(0 | 11));
+    let factors = if own {
+        stored_factors(path, crop, request.components)?
+    } else {
+        factorised(path, crop, request.components, info.metadata.cosine, progress)?
+    };
+    let Factors { width: w, height: h, lights, views, planes, .. } = &factors;
+    let (nl, nv, nc) = (lights.len(), views.len(), planes.len());
+    let k = planes.iter().map(|p| p.1.ncols()).max().unwrap_or(1);
     let quads = k.div_ceil(4);
     // Texture arrays of RGBA texels: layer c·quads + q holds components 4q…4q+3.
     let mut texel_f = vec![0f32; nc * quads * w * h * 4];
     let mut pair_f = vec![0f32; nc * quads * pairs * 4];
-    let mut sigma = Vec::with_capacity(nc);
-    progress.begin("factorise", nc as u64);
-    for c in 0..nc {
-        let svd = btf_linalg::truncated_svd_randomized(btf.channel_matrix(c), k, 10, 2, 0)
-            .with_context(|| format!("factorising channel {c} of {}", path.display()))?;
-        sigma.push(svd.s.to_vec());
-        for j in 0..k {
-            let root = svd.s[j].max(0.0).sqrt();
+    for (c, (_, p, t)) in planes.iter().enumerate() {
+        for j in 0..p.ncols() {
             let (layer, lane) = (c * quads + j / 4, j % 4);
-            for p in 0..pairs {
-                pair_f[(layer * pairs + p) * 4 + lane] = svd.u[[p, j]] * root;
+            for (i, v) in p.column(j).iter().enumerate() {
+                pair_f[(layer * pairs + i) * 4 + lane] = *v;
             }
-            for t in 0..w * h {
-                texel_f[(layer * w * h + t) * 4 + lane] = svd.v[[t, j]] * root;
+            for (i, v) in t.column(j).iter().enumerate() {
+                texel_f[(layer * w * h + i) * 4 + lane] = *v;
             }
-        }
-        if progress.advance(1) == btf_io::Flow::Stop {
-            anyhow::bail!("cancelled");
         }
     }
-    progress.finish();
+    // f16 only where every value fits it (a DFMF's f32 planes may not).
+    let half = request.half && texel_f.iter().chain(&pair_f).all(|v| v.abs() <= 65504.0);
     let mut blob = Vec::with_capacity((texel_f.len() + pair_f.len()) * 4);
     for v in texel_f.iter().chain(&pair_f) {
-        if request.half {
+        if half {
             blob.extend_from_slice(&half::f16::from_f32(*v).to_le_bytes());
         } else {
             blob.extend_from_slice(&v.to_le_bytes());
         }
     }
-    let lights = interpolator_json(btf.lights())?;
-    let views = interpolator_json(btf.views())?;
-    let cosines: Vec<f64> = btf.lights().directions().iter().map(|d| d.vector()[2]).collect();
+    let cosines: Vec<f64> = lights.directions().iter().map(|d| d.vector()[2]).collect();
     let meta = json!({
         "file": path.display().to_string(),
         "file_size": [info.width, info.height],
@@ -122,24 +119,105 @@ pub fn prepare(
         "width": w,
         "height": h,
         "channels": nc,
-        "channel_names": btf.channel_names(),
+        "channel_names": factors.channel_names,
         "lights": nl,
         "views": nv,
         "components": k,
-        "rank": rank,
-        "singular_values": sigma,
-        "precision": if request.half { "f16" } else { "f32" },
+        "rank": pairs.min(info.width * info.height),
+        "source": if own { "the file's factors" } else { "factorised for viewing" },
+        "model11": factors.model11,
+        "yuv_to_rgb": btf_color::YUV_TO_RGB,
+        "epsilon": btf_color::EPSILON,
+        "singular_values": planes.iter().map(|p| p.0.clone()).collect::<Vec<_>>(),
+        "precision": if half { "f16" } else { "f32" },
         "quads": quads,
         "texel_values": texel_f.len(),
         "pair_values": pair_f.len(),
         "cosine": info.metadata.cosine,
         "light_cosines": cosines,
-        "light_interp": lights,
-        "view_interp": views,
-        "light_directions": crate::commands::directions_json(btf.lights()),
-        "view_directions": crate::commands::directions_json(btf.views()),
+        "light_interp": interpolator_json(lights)?,
+        "view_interp": interpolator_json(views)?,
+        "light_directions": crate::commands::directions_json(lights),
+        "view_directions": crate::commands::directions_json(views),
     });
     Ok(Prepared { meta, blob })
+}
+
+/// A DFMF file's own factors, cropped and truncated by the reader. The reader's cosine
+/// division and `btf render`'s multiplication cancel, so they are used as stored.
+fn stored_factors(path: &Path, crop: Crop, components: Option<usize>) -> anyhow::Result<Factors> {
+    let options = ReadOptions { crop: Some(crop), components, ..ReadOptions::default() };
+    let f = btf_io::read_dfmf_factors(path, &options)
+        .with_context(|| format!("reading {}", path.display()))?;
+    let model11 = f.color_model.number() == 11;
+    let channel_names =
+        if model11 { vec!["R".into(), "G".into(), "B".into()] } else { f.channels.clone() };
+    if !(model11 || f.channels.len() == 1 || f.channels.len() == 3) {
+        anyhow::bail!(
+            "{}: {} channels; the viewer shows linear RGB or one grey channel",
+            path.display(),
+            f.channels.len()
+        );
+    }
+    let planes = f.planes.into_iter().map(|p| (p.s.to_vec(), p.u, p.sxv)).collect();
+    Ok(Factors {
+        width: f.width,
+        height: f.height,
+        channel_names,
+        lights: f.lights,
+        views: f.views,
+        planes,
+        model11,
+    })
+}
+
+/// Any file, decoded as `btf render` decodes it, then a randomized SVD per channel; both
+/// factors carry √σ so that each stays within the f16 range.
+fn factorised(
+    path: &Path,
+    crop: Crop,
+    components: Option<usize>,
+    cosine: bool,
+    progress: &dyn Progress,
+) -> anyhow::Result<Factors> {
+    let options = ReadOptions { crop: Some(crop), ..ReadOptions::default() };
+    let mut btf = crate::commands::read_btf(path, &options, progress)
+        .with_context(|| format!("reading {}", path.display()))?;
+    if btf.is_model11() {
+        btf.decode_model11()?;
+    }
+    if cosine {
+        // As `btf render`: the reader divided cos θ_l out, the renderer wants it in.
+        btf_render::multiply_cosine(&mut btf);
+    }
+    // The renderer's own check of channels and samplings, before any work.
+    btf_render::BtfSampler::new(&btf).with_context(|| format!("viewing {}", path.display()))?;
+    let rank = btf.pairs().min(btf.texels());
+    let k = components.unwrap_or(DEFAULT_COMPONENTS).clamp(1, rank);
+    let nc = btf.channel_count();
+    let mut planes = Vec::with_capacity(nc);
+    progress.begin("factorise", nc as u64);
+    for c in 0..nc {
+        let svd = btf_linalg::truncated_svd_randomized(btf.channel_matrix(c), k, 10, 2, 0)
+            .with_context(|| format!("factorising channel {c} of {}", path.display()))?;
+        let root = svd.s.mapv(|s| s.max(0.0).sqrt());
+        let p = &svd.u * &root;
+        let t = &svd.v * &root;
+        planes.push((svd.s.to_vec(), p, t));
+        if progress.advance(1) == btf_io::Flow::Stop {
+            anyhow::bail!("cancelled");
+        }
+    }
+    progress.finish();
+    Ok(Factors {
+        width: btf.width(),
+        height: btf.height(),
+        channel_names: btf.channel_names().to_vec(),
+        lights: btf.lights().clone(),
+        views: btf.views().clone(),
+        planes,
+        model11: false,
+    })
 }
 
 /// btf-render's triangulation of a sampling as the shader walks it: points, triangles,
