@@ -3,7 +3,7 @@
 //! 59049 and to 4096, and a quarter-size problem), the backend GEMM at the same shapes for reference
 //! (throughput in elements = flops, so criterion prints GFLOP/s), and the eigenspace merge.
 //!
-//! Group `dfmf_fit` (issue 4): [`fit_material`] of one DFMF material from its file, the
+//! Group `dfmf_fit`: [`fit_material`] of one DFMF material from its file, the
 //! factored path (`FileSource`, which offers the stored factors) against the dense path (a
 //! source that hides them: read, decode, fit), at 32×32 texels and the 81-direction UBO2003
 //! sampling, with all and with 128 stored components per channel.

@@ -1,4 +1,4 @@
-//! API tests of btf-recon: the properties of issue 6 ("Done means") on random
+//! API tests of btf-recon: the reconstruction's properties on random
 //! orthonormal models over a small sampling (`Sampling::regular_hemisphere(2, 6)`:
 //! 11 directions, n = 121 pairs) and tiny textures.
 

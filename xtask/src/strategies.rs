@@ -1,6 +1,6 @@
 //! `cargo xtask strategies`: every measurement strategy of `btf sample` on a cluster model of
 //! the built-in database, at a sweep of budgets: κ, device cost, the held-out material's
-//! reconstruction error and the selection time, as one table (issue 5's comparison).
+//! reconstruction error and the selection time, as one table.
 
 use std::path::Path;
 use std::process::Command;
