@@ -13,6 +13,7 @@
 
 mod commands;
 mod progress;
+mod values;
 mod view;
 
 use std::process::ExitCode;

@@ -137,8 +137,8 @@ pub fn prepare(
         "light_cosines": cosines,
         "light_interp": interpolator_json(lights)?,
         "view_interp": interpolator_json(views)?,
-        "light_directions": crate::commands::directions_json(lights),
-        "view_directions": crate::commands::directions_json(views),
+        "light_directions": crate::values::directions_json(lights),
+        "view_directions": crate::values::directions_json(views),
     });
     Ok(Prepared { meta, blob })
 }
@@ -181,7 +181,7 @@ fn factorised(
     progress: &dyn Progress,
 ) -> anyhow::Result<Factors> {
     let options = ReadOptions { crop: Some(crop), ..ReadOptions::default() };
-    let mut btf = crate::commands::read_btf(path, &options, progress)
+    let mut btf = btf_io::read_any(path, &options, progress)
         .with_context(|| format!("reading {}", path.display()))?;
     if btf.is_model11() {
         btf.decode_model11()?;

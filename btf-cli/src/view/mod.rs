@@ -254,7 +254,7 @@ fn parse_query(query: &str) -> Result<Request, String> {
         let value = &percent_decoded(value);
         match key {
             "crop" => {
-                let c = crate::commands::parse_crop(value)?;
+                let c = crate::values::parse_crop(value)?;
                 request.crop = Some([c.x, c.y, c.width, c.height]);
             }
             "components" => {
