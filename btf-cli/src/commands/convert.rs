@@ -92,7 +92,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let components = args.components.map(|k| usize::try_from(k).unwrap_or(usize::MAX));
     let bars = Bars::new();
     let options = ReadOptions { crop: args.crop, components, ..ReadOptions::default() };
-    let btf = super::read_btf(&args.input, &options, &bars)
+    let btf = btf_io::read_any(&args.input, &options, &bars)
         .with_context(|| format!("reading {}", args.input.display()))?;
     log::info!(
         "read {}: {}×{} texels, {} channels, {}×{} directions",

@@ -88,17 +88,8 @@ pub fn read_full(
     path: &std::path::Path,
     progress: &dyn btf_io::Progress,
 ) -> anyhow::Result<btf_io::Btf> {
-    read_btf(path, &btf_io::ReadOptions::default(), progress)
+    btf_io::read_any(path, &btf_io::ReadOptions::default(), progress)
         .with_context(|| format!("reading {}", path.display()))
-}
-
-/// A BTF in any form the tool reads ([`btf_io::read_any`]).
-pub fn read_btf(
-    input: &std::path::Path,
-    options: &btf_io::ReadOptions,
-    progress: &dyn btf_io::Progress,
-) -> anyhow::Result<btf_io::Btf> {
-    Ok(btf_io::read_any(input, options, progress)?)
 }
 
 /// A command's result on stdout: `value` as JSON with `--json`, else `text`.
