@@ -4,7 +4,7 @@ sees as JSON, for the interop test (tests/tests/interop.rs).
     interop_read.py FILE OUT.json
 
 Output keys:
-  img_shape      btf-extractor's `img_shape` as reported: (W, H, 3) (spec §12)
+  img_shape      btf-extractor's `img_shape` as reported: (W, H, 3) (docs/formats.md §12)
   lights, views  per index: [theta, phi] in degrees as btf-extractor computes them
                  (acos(z), atan2(y, x) mod 360, rounded to 0.1)
   angles         every key of `angles_vs_index_dict`: [tl, pl, tv, pv, light, view]
@@ -13,7 +13,7 @@ Output keys:
   checked        number of (light, view) pairs also fetched through `angles_to_image` and
                  found identical to the index-based image
 
-btf.hh aborts the whole process on a file it cannot load (spec §12); run this in a
+btf.hh aborts the whole process on a file it cannot load (docs/formats.md §12); run this in a
 subprocess and treat a signal as "not loadable".
 """
 import json
