@@ -3,8 +3,8 @@
 # a venv at .venv-python (override with BTF_PYTHON_VENV) holding maturin, numpy, pytest,
 # matplotlib, tqdm and OpenEXR's bindings from PyPI; the package installed into it with the
 # README's command (`pip install ./python`: maturin builds the extension, a workspace member,
-# in release mode in the workspace's target/, so a second run rebuilds nothing); and the debug
-# `btf` binary the tests compare against (`cargo build -p btf-cli`).
+# in release mode in the workspace's target/, so a second run rebuilds nothing); and
+# the `btf` binary the tests compare against (BTF_CLI, else `cargo build -p btf-cli`).
 #
 # Needs: python3.11 or another python3 >= 3.9 with venv (PYTHON=... to choose), installed
 # with apt-get on Debian when missing; access to PyPI. Arguments go to pytest.
@@ -58,9 +58,15 @@ if ! [[ -f "$MARKER" && "$(cat "$MARKER")" == "$STAMP" ]] \
 fi
 
 cd "$ROOT"
-cargo build --quiet -p btf-cli
+# The tests compare with the `btf` binary: the one the test command's workspace build made
+# (BTF_CLI), else a build of it.
+if [[ -z "${BTF_CLI:-}" ]]; then
+    cargo build --quiet -p btf-cli
+    BTF_CLI="$ROOT/target/debug/btf"
+fi
+[[ -x "$BTF_CLI" ]] || fail "BTF_CLI=$BTF_CLI is not an executable"
 echo "test-python: pip install ./python" >&2
 "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check ./python \
     || fail "pip install ./python failed"
-export PYTHONDONTWRITEBYTECODE=1 BTF_CLI="$ROOT/target/debug/btf"
+export PYTHONDONTWRITEBYTECODE=1 BTF_CLI
 "$VENV/bin/python" -m pytest -p no:cacheprovider python/tests "$@"

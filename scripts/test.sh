@@ -14,10 +14,13 @@ stage() {
     echo "test.sh: $* took $((SECONDS - start)) s" >&2
 }
 stage cargo test --workspace --all-targets
+# The binary that build made serves the stages below (building `-p btf-cli` alone would
+# resolve other features and profile and compile the tree again).
+BTF="$PWD/target/debug/btf"
 stage cargo test --workspace --doc
 # What a new user does in one clone: the demo twice (it resumes), then cargo again.
 stage ./scripts/new-user.sh
 # The sharded fit and the tiled reconstruction on a real one-node SLURM cluster
 # (scripts/slurm.sh installs and starts it, the run stops it).
-stage cargo xtask slurm
-stage ./scripts/test-python.sh  # the Python package: its venv, `pip install ./python`, pytest on python/tests
+stage cargo xtask slurm --btf "$BTF"
+stage env BTF_CLI="$BTF" ./scripts/test-python.sh  # the Python package: its venv, `pip install ./python`, pytest on python/tests

@@ -21,7 +21,7 @@ const TASKS: &[(&str, &str)] = &[
         "the paper's experiment as a reproducible run into docs/results/<preset>/ (resumes from the classes there)",
     ),
     (
-        "slurm [--release]",
+        "slurm [--release | --btf PATH]",
         "the sharded fit and the tiled reconstruction on a one-node SLURM cluster (scripts/slurm.sh), checked against one process",
     ),
     (

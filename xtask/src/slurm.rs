@@ -31,18 +31,38 @@ const FIT: &[&str] = &[
 const JOB_TIMEOUT: Duration = Duration::from_secs(300);
 
 pub fn run(root: &Path, args: &[String]) -> Result<()> {
-    let release = match args {
-        [] => false,
-        [flag] if flag == "--release" => true,
-        _ => bail!("usage: cargo xtask slurm [--release]"),
-    };
-    let start = Instant::now();
-    let mut build = vec!["build", "-p", "btf-cli"];
-    if release {
-        build.push("--release");
+    let mut release = false;
+    let mut given: Option<PathBuf> = None;
+    let mut it = args.iter();
+    while let Some(arg) = it.next() {
+        match arg.as_str() {
+            "--release" => release = true,
+            // The test command passes the binary its workspace build just made: building
+            // `-p btf-cli` alone resolves other features and profile, so it would compile
+            // the whole tree a second time.
+            "--btf" => given = Some(PathBuf::from(it.next().context("--btf needs a path")?)),
+            _ => bail!("usage: cargo xtask slurm [--release | --btf PATH]"),
+        }
     }
-    crate::cargo(root, &build)?;
-    let btf = root.join("target").join(if release { "release" } else { "debug" }).join("btf");
+    let start = Instant::now();
+    let btf = match given {
+        Some(path) if release => bail!("--btf {} and --release exclude each other", path.display()),
+        Some(path) => {
+            let path = std::path::absolute(&path)?;
+            if !path.is_file() {
+                bail!("--btf {}: no such file", path.display());
+            }
+            path
+        }
+        None => {
+            let mut build = vec!["build", "-p", "btf-cli"];
+            if release {
+                build.push("--release");
+            }
+            crate::cargo(root, &build)?;
+            root.join("target").join(if release { "release" } else { "debug" }).join("btf")
+        }
+    };
     let cluster = root.join("scripts/slurm.sh");
     sh(&cluster, &["up"], root)?;
     let result = exercise(root, &btf);
