@@ -17,6 +17,10 @@ stage cargo test --workspace --all-targets
 # The binary that build made serves the stages below (building `-p btf-cli` alone would
 # resolve other features and profile and compile the tree again).
 BTF="$PWD/target/debug/btf"
+# The library workflow the README shows, run (the test build above only compiles examples);
+# the test profile reuses that build's artifacts.
+stage cargo build --quiet --profile test --workspace --example pipeline
+stage target/debug/examples/pipeline
 stage cargo test --workspace --doc
 # What a new user does in one clone: the demo twice (it resumes), then cargo again.
 stage ./scripts/new-user.sh

@@ -42,4 +42,4 @@ pub use factors::{ChannelFactors, DfmfFactors};
 pub use input::{is_input, note_input, open_input, protect_inputs};
 pub use progress::{Flow, NoProgress, Progress};
 pub use sampling::Sampling;
-pub use source::{MaterialSource, file_fingerprint};
+pub use source::{MaterialSet, MaterialSource, file_fingerprint};

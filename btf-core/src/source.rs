@@ -54,6 +54,96 @@ pub trait MaterialSource: Send + Sync {
     }
 }
 
+/// Materials already in memory, as a [`MaterialSource`]: what a caller holding [`Btf`]s
+/// (generated, decoded from another format, or cropped) hands to a fit.
+///
+/// `load` returns a copy, as a fit encodes and drops each material in turn. The fingerprint
+/// hashes each material's samplings, size and values, so a checkpoint made from other data
+/// under the same name is never reused.
+#[derive(Debug, Clone, Default)]
+pub struct MaterialSet {
+    names: Vec<String>,
+    materials: Vec<Btf>,
+}
+
+impl MaterialSet {
+    /// An empty set.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The set of `materials` named `material01`, `material02`, ….
+    pub fn from_materials(materials: Vec<Btf>) -> Self {
+        let names = (1..=materials.len()).map(|i| format!("material{i:02}")).collect();
+        MaterialSet { names, materials }
+    }
+
+    /// Adds `btf` under `name` (a stable, file-name-safe name, as [`MaterialSource::name`]
+    /// promises; checkpoints are named after it).
+    pub fn push(&mut self, name: impl Into<String>, btf: Btf) {
+        self.names.push(name.into());
+        self.materials.push(btf);
+    }
+
+    /// Material `index`, borrowed.
+    ///
+    /// # Panics
+    /// If `index >= self.len()`.
+    pub fn get(&self, index: usize) -> &Btf {
+        &self.materials[index]
+    }
+
+    /// The materials, in order.
+    pub fn materials(&self) -> &[Btf] {
+        &self.materials
+    }
+
+    /// The materials, moved out.
+    pub fn into_materials(self) -> Vec<Btf> {
+        self.materials
+    }
+}
+
+impl FromIterator<(String, Btf)> for MaterialSet {
+    fn from_iter<I: IntoIterator<Item = (String, Btf)>>(iter: I) -> Self {
+        let (names, materials) = iter.into_iter().unzip();
+        MaterialSet { names, materials }
+    }
+}
+
+impl MaterialSource for MaterialSet {
+    fn len(&self) -> usize {
+        self.materials.len()
+    }
+
+    fn name(&self, index: usize) -> String {
+        self.names[index].clone()
+    }
+
+    fn load(&self, index: usize) -> Result<Btf> {
+        Ok(self.materials[index].clone())
+    }
+
+    fn fingerprint(&self, index: usize) -> Result<serde_json::Value> {
+        let btf = &self.materials[index];
+        let mut hash = Fnv1a::default();
+        for v in btf.data() {
+            hash.write(&v.to_bits().to_le_bytes());
+        }
+        let directions =
+            |s: &crate::Sampling| s.directions().iter().map(|d| d.vector()).collect::<Vec<_>>();
+        Ok(serde_json::json!({
+            "source": "memory",
+            "name": self.names[index],
+            "size": [btf.width(), btf.height()],
+            "channels": btf.channel_names(),
+            "lights": directions(btf.lights()),
+            "views": directions(btf.views()),
+            "value_hash": format!("{:016x}", hash.0),
+        }))
+    }
+}
+
 /// Bytes hashed at the start of a file and at each of [`SAMPLES`] evenly spaced offsets.
 const SAMPLE_BYTES: u64 = 64 << 10;
 /// Evenly spaced samples of a file's content beyond its header.
@@ -107,5 +197,47 @@ impl Fnv1a {
         for &b in bytes {
             self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Limits, Sampling};
+
+    fn material(value: f32) -> Btf {
+        let s = Sampling::regular_hemisphere(1, 4);
+        let mut btf = Btf::zeros(3, 2, Btf::rgb_names(), s.clone(), s, &Limits::default()).unwrap();
+        btf.data_mut().iter_mut().enumerate().for_each(|(i, v)| *v = value + i as f32);
+        btf
+    }
+
+    #[test]
+    fn a_material_set_hands_out_its_materials_by_name() {
+        let mut set = MaterialSet::new();
+        set.push("felt", material(1.0));
+        set.push("silk", material(2.0));
+        assert_eq!(set.len(), 2);
+        assert_eq!([set.name(0), set.name(1)], ["felt", "silk"]);
+        assert_eq!(set.load(1).unwrap().data(), material(2.0).data());
+        let numbered = MaterialSet::from_materials(vec![material(0.0), material(0.0)]);
+        assert_eq!(numbered.name(1), "material02");
+    }
+
+    #[test]
+    fn a_material_sets_fingerprint_follows_its_values() {
+        let set: MaterialSet = [("a".to_string(), material(1.0)), ("b".to_string(), material(1.0))]
+            .into_iter()
+            .collect();
+        let mut changed = material(1.0);
+        changed.data_mut()[5] += 1e-6;
+        let other: MaterialSet = [("a".to_string(), changed)].into_iter().collect();
+        // Equal data under another name differ by name only; one value changed alters the hash.
+        assert_eq!(
+            set.fingerprint(0).unwrap()["value_hash"],
+            set.fingerprint(1).unwrap()["value_hash"]
+        );
+        assert_ne!(set.fingerprint(0).unwrap(), other.fingerprint(0).unwrap());
+        assert_eq!(set.fingerprint(0).unwrap(), set.fingerprint(0).unwrap());
     }
 }

@@ -21,8 +21,8 @@ pub use figures::{Figure4, plot_errors, plot_lines, plot_samples};
 pub use preset::{PAPER_TABLE1, PAPER_TABLE2, Preset};
 pub use report::{ExperimentReport, write_report};
 pub use run::{
-    CLASS_RESULT_VERSION, ClassResult, MemorySource, SamplingResult, SweepPoint, run_class,
-    run_experiment, sweep_budgets,
+    CLASS_RESULT_VERSION, ClassResult, SamplingResult, SweepPoint, run_class, run_experiment,
+    sweep_budgets,
 };
 pub use stage::{StageStat, Stopwatch};
 

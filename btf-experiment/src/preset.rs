@@ -197,3 +197,56 @@ pub const PAPER_TABLE2: [(&str, [f64; 6]); 9] = [
     ("wallpaper", [3.0, 14.8, 7.0, 3.1, 4.2, 4.2]),
     ("wood", [1.3, 6.3, 2.9, 1.1, 1.6, 1.5]),
 ];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_is_consistent() {
+        for name in Preset::NAMES {
+            let p = Preset::by_name(name).unwrap();
+            assert_eq!(p.name, name);
+            let sampling = btf_core::Sampling::by_name(&p.sampling)
+                .unwrap_or_else(|| panic!("{name}: sampling {} unknown", p.sampling));
+            assert!(!p.classes.is_empty() && p.size >= p.patch, "{name}");
+            assert!(!p.abrdf_components.contains(&0) && !p.abtf_components.contains(&0), "{name}");
+            // Table 1 and Table 2 truncate the fitted bases: they cannot ask for more.
+            assert!(p.abrdf_table1.iter().all(|&k| k <= p.abrdf_keep), "{name}");
+            assert!(p.abtf_table1.iter().all(|&k| k <= p.abtf_keep), "{name}");
+            assert!(p.abrdf_table2 <= p.abrdf_keep, "{name}");
+            // The parabolic grid gets one direction per centre inside the disk: its pairs
+            // are light centres × view centres, below the sampling's own pair count.
+            let pmap = btf_sampling::pmap::ParabolicMap::new(p.pmap_grid);
+            let side = pmap.snap(&sampling).len();
+            assert_eq!(side, pmap.centres().len(), "{name}: pmap{} lost a centre", p.pmap_grid);
+            assert!(side * side < sampling.len() * sampling.len(), "{name}");
+        }
+    }
+
+    #[test]
+    fn the_larger_presets_are_the_papers_settings() {
+        let paper = Preset::by_name("paper").unwrap();
+        assert_eq!((paper.size, paper.sampling.as_str(), paper.pmap_grid), (128, "dome151", 7));
+        assert_eq!((paper.abrdf_keep, paper.abtf_keep, paper.patch), (2048, 2048, 3));
+        assert_eq!(paper.classes.len(), 9);
+        let medium = Preset::by_name("medium").unwrap();
+        assert_eq!((medium.sampling.as_str(), medium.pmap_grid), ("dome151", 7));
+        // The paper's 1369 = 37 × 37 pairs at pmap7, and the quick preset's 441 = 21 × 21.
+        let centres = |grid| btf_sampling::pmap::ParabolicMap::new(grid).centres().len();
+        assert_eq!((centres(7), centres(Preset::by_name("quick").unwrap().pmap_grid)), (37, 21));
+    }
+
+    #[test]
+    fn an_unknown_preset_names_the_known_ones() {
+        let err = Preset::by_name("huge").unwrap_err().to_string();
+        assert!(err.contains("\"huge\"") && err.contains("tiny, quick, medium, paper"), "{err}");
+    }
+
+    #[test]
+    fn the_papers_tables_list_the_classes_in_database_order() {
+        let ids: Vec<&str> = Class::ALL.iter().map(|c| c.id()).collect();
+        assert_eq!(PAPER_TABLE1.map(|r| r.0).to_vec(), ids);
+        assert_eq!(PAPER_TABLE2.map(|r| r.0).to_vec(), ids);
+    }
+}

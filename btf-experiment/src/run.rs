@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use btf_color::ModelChannel;
-use btf_core::{Btf, Flow, MaterialSource, Progress, Sampling};
+use btf_core::{Btf, Flow, MaterialSet, MaterialSource, Progress, Sampling};
 use btf_model::{
     ChannelModel, ClusterFitParams, ClusterModel, FitOutcome, Fitter, LinearModel, ModelKind,
     fit_cluster,
@@ -18,42 +18,20 @@ use serde::{Deserialize, Serialize};
 
 use crate::{Error, Preset, Result, StageStat, Stopwatch, figures};
 
-/// Materials held in memory: generated once, used by both the ABRDF and the ABTF fit.
-#[derive(Debug, Clone)]
-pub struct MemorySource {
-    names: Vec<String>,
-    materials: Vec<Btf>,
-}
-
-impl MemorySource {
-    /// Generates every material of `source` now.
-    pub fn generate(source: &dyn MaterialSource, progress: &dyn Progress) -> Result<Self> {
-        progress.begin("synth", source.len() as u64);
-        let mut names = Vec::new();
-        let mut materials = Vec::new();
-        for i in 0..source.len() {
-            names.push(source.name(i));
-            materials.push(source.load(i)?);
-            if progress.advance(1) == Flow::Stop {
-                progress.finish();
-                return Err(Error::Stopped);
-            }
+/// Every material of `source`, generated now and held in memory: both the ABRDF and the
+/// ABTF fit use them.
+fn generate(source: &dyn MaterialSource, progress: &dyn Progress) -> Result<MaterialSet> {
+    progress.begin("synth", source.len() as u64);
+    let mut set = MaterialSet::new();
+    for i in 0..source.len() {
+        set.push(source.name(i), source.load(i)?);
+        if progress.advance(1) == Flow::Stop {
+            progress.finish();
+            return Err(Error::Stopped);
         }
-        progress.finish();
-        Ok(MemorySource { names, materials })
     }
-}
-
-impl MaterialSource for MemorySource {
-    fn len(&self) -> usize {
-        self.materials.len()
-    }
-    fn name(&self, index: usize) -> String {
-        self.names[index].clone()
-    }
-    fn load(&self, index: usize) -> btf_core::Result<Btf> {
-        Ok(self.materials[index].clone())
-    }
+    progress.finish();
+    Ok(set)
 }
 
 /// Errors of one sampling of one model on the held-out material.
@@ -198,15 +176,7 @@ fn fit(
     seed: u64,
     progress: &dyn Progress,
 ) -> Result<ClusterModel> {
-    let params = ClusterFitParams {
-        kind,
-        components,
-        keep,
-        fitter: Fitter::default(),
-        seed,
-        mean: false,
-        checkpoint_dir: None,
-    };
+    let params = ClusterFitParams::new(kind).components(components).keep(keep).seed(seed);
     match fit_cluster(source, &params, progress)? {
         FitOutcome::Done(model) => Ok(model),
         FitOutcome::Stopped { .. } => Err(Error::Stopped),
@@ -399,10 +369,7 @@ pub fn run_class(
     let pairs = sampling.len() * sampling.len();
     let train_bytes = class_source.len() * preset.size * preset.size * pairs * 3 * 4;
     let in_memory = if train_bytes <= IN_MEMORY_TRAINING_BYTES {
-        Some(
-            clock
-                .stage(format!("{id}/synth"), || MemorySource::generate(&class_source, progress))?,
-        )
+        Some(clock.stage(format!("{id}/synth"), || generate(&class_source, progress))?)
     } else {
         log::info!(
             "{id}: training materials ({:.1} GB) generated on demand by each fit",
@@ -584,4 +551,49 @@ pub fn run_experiment(
     progress: &dyn Progress,
 ) -> Result<Vec<ClassResult>> {
     preset.classes.iter().map(|&c| run_class(c, preset, figures_dir, progress)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicU64, Ordering};
+
+    #[test]
+    fn sweep_budgets_are_geometric_distinct_and_keep_both_ends() {
+        // Ratio exactly 2: every point is exact.
+        assert_eq!(sweep_budgets(100, 1600, 5), [100, 200, 400, 800, 1600]);
+        // Rounding collides at the low end: duplicates go, the ends stay.
+        let b = sweep_budgets(2, 10, 8);
+        assert_eq!((b[0], *b.last().unwrap()), (2, 10));
+        assert!(b.windows(2).all(|w| w[0] < w[1]), "{b:?}");
+        assert_eq!(sweep_budgets(7, 7, 4), [7]);
+        assert_eq!(sweep_budgets(5, 9, 1), [5, 9]);
+        assert!(sweep_budgets(0, 9, 3).is_empty() && sweep_budgets(9, 5, 3).is_empty());
+    }
+
+    /// Stops once `limit` materials are done.
+    struct StopAfter(u64, AtomicU64);
+
+    impl Progress for StopAfter {
+        fn begin(&self, _task: &str, _total: u64) {}
+        fn finish(&self) {}
+        fn advance(&self, n: u64) -> Flow {
+            if self.1.fetch_add(n, Ordering::SeqCst) + n >= self.0 {
+                Flow::Stop
+            } else {
+                Flow::Continue
+            }
+        }
+    }
+
+    #[test]
+    fn generated_materials_are_the_sources_and_generation_stops_when_asked() {
+        let s = Sampling::regular_hemisphere(1, 4);
+        let source = ClassSource::new(Class::Wood, vec![1, 2], 4, s.clone(), s);
+        let set = generate(&source, &btf_core::NoProgress).unwrap();
+        assert_eq!((set.len(), set.name(1)), (2, source.name(1)));
+        assert_eq!(set.get(1).data(), source.load(1).unwrap().data());
+        let stop = StopAfter(1, AtomicU64::new(0));
+        assert!(matches!(generate(&source, &stop), Err(Error::Stopped)));
+    }
 }

@@ -33,10 +33,10 @@ mod ubo2003;
 
 pub use any::read_any;
 pub use btf_core::{
-    Btf, ChannelFactors, DfmfFactors, Direction, Error, Flow, Limits, MaterialSource, Metadata,
-    NoProgress, Progress, Result, Sampling, TempFolder, file_fingerprint, is_input, is_temporary,
-    list_files, note_input, open_input, protect_inputs, remove_temporaries, write_atomic,
-    write_atomic_with,
+    Btf, ChannelFactors, DfmfFactors, Direction, Error, Flow, Limits, MaterialSet, MaterialSource,
+    Metadata, NoProgress, Progress, Result, Sampling, TempFolder, file_fingerprint, is_input,
+    is_temporary, list_files, note_input, open_input, protect_inputs, remove_temporaries,
+    write_atomic, write_atomic_with,
 };
 pub use dfmf::write_dfmf_factors;
 pub use exr::{

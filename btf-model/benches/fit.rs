@@ -331,7 +331,7 @@ fn bench_dfmf_fit(c: &mut Criterion) {
         let factored = FileSource::new(vec![path.clone()], ReadOptions::default());
         let dense = Dense(FileSource::new(vec![path], ReadOptions::default()));
         for kind in [ModelKind::Abrdf, ModelKind::Abtf { patch: 3 }] {
-            let params = ClusterFitParams { kind, ..ClusterFitParams::default() };
+            let params = ClusterFitParams::new(kind);
             let label = match kind {
                 ModelKind::Abrdf => "abrdf",
                 ModelKind::Abtf { .. } => "abtf3",

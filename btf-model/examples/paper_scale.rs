@@ -98,7 +98,11 @@ fn main() {
     let size = args.next().and_then(|a| a.parse().ok()).unwrap_or(128);
     let checkpoint_dir = args.next().map(std::path::PathBuf::from);
     let source = Synthetic { count, size, dome: Sampling::ubo_dome151() };
-    let params = ClusterFitParams { checkpoint_dir, ..ClusterFitParams::default() };
+    let params = {
+        let mut p = ClusterFitParams::default();
+        p.checkpoint_dir = checkpoint_dir;
+        p
+    };
     eprintln!("fit: {count} materials of {size}² texels at 151×151 directions, {params:?}");
     let start = Instant::now();
     let log = Log { start, done: AtomicU64::new(0) };

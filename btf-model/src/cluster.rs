@@ -36,7 +36,12 @@ use crate::{
 /// - `seed`: 0 (each material and channel gets its own seed derived from it);
 /// - `mean`: `false` (no mean subtraction, method.md §3);
 /// - `checkpoint_dir`: `None` (no checkpoints, no resume).
+///
+/// Built with [`ClusterFitParams::new`] and the setters (each takes and returns the
+/// parameters), then [`fit`](ClusterFitParams::fit); the fields stay public for reading
+/// and for changing one of an existing set.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct ClusterFitParams {
     /// ABRDF or ABTF (with patch size); ABTF fits use non-overlapping patches.
     pub kind: ModelKind,
@@ -70,6 +75,59 @@ impl Default for ClusterFitParams {
 }
 
 impl ClusterFitParams {
+    /// The defaults (listed on the type) for a model of `kind`.
+    pub fn new(kind: ModelKind) -> Self {
+        ClusterFitParams { kind, ..ClusterFitParams::default() }
+    }
+
+    /// Components fitted per material for log Y, U/Y and V/Y.
+    pub fn components(mut self, components: [usize; 3]) -> Self {
+        self.components = components;
+        self
+    }
+
+    /// Components kept after merging.
+    pub fn keep(mut self, keep: usize) -> Self {
+        self.keep = keep;
+        self
+    }
+
+    /// The per-material fitting method.
+    pub fn fitter(mut self, fitter: Fitter) -> Self {
+        self.fitter = fitter;
+        self
+    }
+
+    /// Seed of all random starts and sketches.
+    pub fn seed(mut self, seed: u64) -> Self {
+        self.seed = seed;
+        self
+    }
+
+    /// Whether to fit centred data (Hall et al.'s mean update when merging).
+    pub fn mean(mut self, mean: bool) -> Self {
+        self.mean = mean;
+        self
+    }
+
+    /// Where per-(material, channel) checkpoints go: a rerun resumes from them.
+    pub fn checkpoint_dir(mut self, dir: impl Into<PathBuf>) -> Self {
+        self.checkpoint_dir = Some(dir.into());
+        self
+    }
+
+    /// Fits the model of every material of `source`: [`fit_cluster`] without progress
+    /// reports, so it runs to the end. The stoppable, reporting fit is [`fit_cluster`].
+    ///
+    /// # Errors
+    /// As [`ClusterFitParams::check`] and [`fit_cluster`].
+    pub fn fit(&self, source: &dyn MaterialSource) -> Result<ClusterModel> {
+        match fit_cluster(source, self, &btf_io::NoProgress)? {
+            FitOutcome::Done(model) => Ok(model),
+            FitOutcome::Stopped { .. } => unreachable!("a fit stops only when its progress asks"),
+        }
+    }
+
     /// Checks the parameters once.
     ///
     /// # Errors

@@ -478,6 +478,13 @@ impl ClusterModel {
         &self.channels
     }
 
+    /// All three as linear models, in `ModelChannel::ALL` order: what a reconstruction
+    /// takes (`btf_recon::ChannelModels`).
+    pub fn linear_models(&self) -> [&dyn LinearModel; 3] {
+        let [log_y, u, v] = &self.channels;
+        [log_y, u, v]
+    }
+
     /// The three channel models, in `ModelChannel::ALL` order, without copying them.
     pub fn into_channels(self) -> [ChannelModel; 3] {
         self.channels

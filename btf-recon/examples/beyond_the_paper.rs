@@ -20,11 +20,8 @@
 
 use std::time::Instant;
 
-use btf_io::{Btf, MaterialSource, NoProgress, Sampling};
-use btf_model::{
-    ChannelModel, ClusterFitParams, ClusterModel, FitOutcome, Fitter, LinearModel, ModelKind,
-    fit_cluster,
-};
+use btf_io::{Btf, MaterialSet, MaterialSource, NoProgress, Sampling};
+use btf_model::{ChannelModel, ClusterFitParams, ClusterModel, LinearModel, ModelKind};
 use btf_recon::{
     ChannelModels, CrossValidation, Error, Measurement, ReconParams, Solver, choose_model,
     reconstruct_model11, relative_error,
@@ -33,20 +30,6 @@ use btf_sampling::{Budget, StrategyParams, strategy_by_name};
 use btf_synth::{Class, ClassSource, MaterialSpec, SynthOptions};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
-
-struct Memory(Vec<String>, Vec<Btf>);
-
-impl MaterialSource for Memory {
-    fn len(&self) -> usize {
-        self.1.len()
-    }
-    fn name(&self, i: usize) -> String {
-        self.0[i].clone()
-    }
-    fn load(&self, i: usize) -> btf_io::Result<Btf> {
-        Ok(self.1[i].clone())
-    }
-}
 
 fn refs(m: &[ChannelModel; 3]) -> ChannelModels<'_> {
     [&m[0], &m[1], &m[2]]
@@ -96,25 +79,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for class in Class::ALL {
         let train =
             ClassSource::training(class, size, sampling.clone(), sampling.clone()).with_seed(seed);
-        let mut names = Vec::new();
-        let mut mats = Vec::new();
+        let mut materials = MaterialSet::new();
         for i in 0..train.len() {
-            names.push(train.name(i));
-            mats.push(train.load(i)?);
+            materials.push(train.name(i), train.load(i)?);
         }
-        let params = ClusterFitParams {
-            kind: ModelKind::Abtf { patch: p },
-            components: [32, 16, 16],
-            keep: k,
-            fitter: Fitter::default(),
-            seed,
-            mean: false,
-            checkpoint_dir: None,
-        };
-        let FitOutcome::Done(model) = fit_cluster(&Memory(names, mats), &params, &NoProgress)?
-        else {
-            return Err("fit stopped".into());
-        };
+        let model = ClusterFitParams::new(ModelKind::Abtf { patch: p })
+            .components([32, 16, 16])
+            .keep(k)
+            .seed(seed)
+            .fit(&materials)?;
         let model: ClusterModel = model;
         models.push(model.channels().clone());
         let spec = MaterialSpec { class, index: 12, size, seed };

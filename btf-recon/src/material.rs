@@ -39,6 +39,14 @@ impl Default for ReconParams {
     }
 }
 
+impl ReconParams {
+    /// The defaults with `model`'s own guard ([`Guard::for_model`]: the range its training
+    /// materials span, where the model file records it).
+    pub fn for_model(model: &btf_model::ClusterModel) -> Self {
+        ReconParams { guard: Guard::for_model(model), ..ReconParams::default() }
+    }
+}
+
 /// What a reconstruction did: per channel the factorisation, and what the guard changed.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ReconReport {

@@ -207,6 +207,30 @@ impl Alg1 {
     pub fn new(method: Alg1Method, params: &StrategyParams) -> Self {
         Alg1 { method, steps: params.steps.unwrap_or(DEFAULT_STEPS), patience: params.patience }
     }
+
+    /// Algorithm 1 with the Gram-matrix update of κ ([`Alg1Method::Fast`], `alg1`):
+    /// [`DEFAULT_STEPS`] proposals, no patience.
+    pub fn fast() -> Self {
+        Alg1::new(Alg1Method::Fast, &StrategyParams::default())
+    }
+
+    /// The reference Algorithm 1 ([`Alg1Method::Naive`], `alg1-naive`): the same
+    /// decisions as [`Alg1::fast`], each step's κ from a full SVD.
+    pub fn naive() -> Self {
+        Alg1::new(Alg1Method::Naive, &StrategyParams::default())
+    }
+
+    /// At most `steps` proposals.
+    pub fn steps(mut self, steps: usize) -> Self {
+        self.steps = steps;
+        self
+    }
+
+    /// Stops after `patience` proposals in a row are rejected.
+    pub fn patience(mut self, patience: usize) -> Self {
+        self.patience = Some(patience);
+        self
+    }
 }
 
 impl MeasurementStrategy for Alg1 {

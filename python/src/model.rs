@@ -49,8 +49,7 @@ impl PyModel {
 
     /// The three channel models in colour-model-11 order, as btf-recon takes them.
     pub fn channels(&self) -> btf_recon::ChannelModels<'_> {
-        let [a, b, c] = self.model.channels();
-        [a, b, c]
+        self.model.linear_models()
     }
 }
 
@@ -283,15 +282,10 @@ pub fn fit(
     let fitter = Fitter::by_name(fitter).ok_or_else(|| {
         value_error(format!("unknown fitter {fitter:?} (one of {})", Fitter::NAMES.join(", ")))
     })?;
-    let params = ClusterFitParams {
-        kind,
-        components: components.0,
-        keep,
-        fitter,
-        seed,
-        mean,
-        checkpoint_dir: checkpoints,
-    };
+    let mut params =
+        ClusterFitParams::new(kind).components(components.0).keep(keep).fitter(fitter).seed(seed);
+    params.mean = mean;
+    params.checkpoint_dir = checkpoints;
     params.check().py()?;
     let source = source(materials, size, sampling, members)?;
     let outcome =

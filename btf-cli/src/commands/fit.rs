@@ -214,15 +214,13 @@ pub(crate) fn params(
     let fitter = Fitter::by_name(&args.fitter).with_context(|| {
         format!("unknown fitter {:?} (one of {})", args.fitter, Fitter::NAMES.join(", "))
     })?;
-    let params = ClusterFitParams {
-        kind,
-        components: args.components.0,
-        keep: args.keep.unwrap_or(2048),
-        fitter,
-        seed: args.seed,
-        mean: args.mean,
-        checkpoint_dir: checkpoints.map(Path::to_path_buf),
-    };
+    let mut params = ClusterFitParams::new(kind)
+        .components(args.components.0)
+        .keep(args.keep.unwrap_or(2048))
+        .fitter(fitter)
+        .seed(args.seed)
+        .mean(args.mean);
+    params.checkpoint_dir = checkpoints.map(Path::to_path_buf);
     params.check()?;
     Ok(params)
 }

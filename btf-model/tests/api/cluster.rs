@@ -76,13 +76,7 @@ impl MaterialSource for Toy {
 }
 
 fn small_params(kind: ModelKind) -> ClusterFitParams {
-    ClusterFitParams {
-        kind,
-        components: [5, 3, 3],
-        keep: 8,
-        seed: 9,
-        ..ClusterFitParams::default()
-    }
+    ClusterFitParams::new(kind).components([5, 3, 3]).keep(8).seed(9)
 }
 
 fn done(outcome: FitOutcome) -> ClusterModel {
@@ -128,8 +122,7 @@ fn sharded_fit_equals_the_single_process_fit() {
     assert_eq!(single.info().fit["keep"], 8);
 
     let dir = tempfile::tempdir().unwrap();
-    let sharded_params =
-        ClusterFitParams { checkpoint_dir: Some(dir.path().to_path_buf()), ..params.clone() };
+    let sharded_params = params.clone().checkpoint_dir(dir.path().to_path_buf());
     // Jobs in any order.
     for index in [3, 0, 4, 2, 1] {
         let fit = fit_material(&source, index, &sharded_params).unwrap();
@@ -167,10 +160,7 @@ impl Progress for StopAfter {
 fn interrupted_fit_resumes_from_its_checkpoints() {
     let source = Toy::new(3, 6);
     let dir = tempfile::tempdir().unwrap();
-    let params = ClusterFitParams {
-        checkpoint_dir: Some(dir.path().to_path_buf()),
-        ..small_params(ModelKind::Abrdf)
-    };
+    let params = small_params(ModelKind::Abrdf).checkpoint_dir(dir.path().to_path_buf());
     let stop = StopAfter { units: AtomicU64::new(0), limit: 4 };
     // Stop after the 4th checkpoint: material 0 complete, material 1's log_y written.
     assert_eq!(
@@ -187,7 +177,7 @@ fn interrupted_fit_resumes_from_its_checkpoints() {
     assert_same_model(&fresh, &resumed, f32_tol(25));
 
     // Different parameters refuse the old checkpoints.
-    let other = ClusterFitParams { seed: 10, ..params.clone() };
+    let other = params.clone().seed(10);
     let err = fit_cluster(&source, &other, &NoProgress).unwrap_err().to_string();
     assert!(err.contains("other parameters"), "{err}");
 }
@@ -208,8 +198,7 @@ fn checkpoints_of_another_input_are_refused() {
         .collect();
     let source = btf_io::FileSource::new(files.clone(), btf_io::ReadOptions::default());
     let ck = dir.path().join("ck");
-    let params =
-        ClusterFitParams { checkpoint_dir: Some(ck.clone()), ..small_params(ModelKind::Abrdf) };
+    let params = small_params(ModelKind::Abrdf).checkpoint_dir(ck.clone());
     let stop = StopAfter { units: AtomicU64::new(0), limit: 3 };
     assert_eq!(
         fit_cluster(&source, &params, &stop).unwrap(),
@@ -239,13 +228,10 @@ fn checkpoints_of_another_input_are_refused() {
 fn untruncated_cluster_fit_is_the_svd_of_all_materials() {
     let source = Toy::new(3, 6);
     let p = 2;
-    let params = ClusterFitParams {
-        kind: ModelKind::Abtf { patch: p },
-        components: [9, 9, 9],
-        keep: 27,
-        fitter: Fitter::ExactSvd,
-        ..ClusterFitParams::default()
-    };
+    let params = ClusterFitParams::new(ModelKind::Abtf { patch: p })
+        .components([9, 9, 9])
+        .keep(27)
+        .fitter(Fitter::ExactSvd);
     let model = done(fit_cluster(&source, &params, &NoProgress).unwrap());
     for c in ModelChannel::ALL {
         let blocks: Vec<Array2<f32>> = (0..3)
@@ -272,7 +258,7 @@ fn untruncated_cluster_fit_is_the_svd_of_all_materials() {
 #[test]
 fn model_file_round_trips_and_reports_its_metadata() {
     let source = Toy::new(2, 6);
-    let params = ClusterFitParams { mean: true, ..small_params(ModelKind::Abtf { patch: 3 }) };
+    let params = small_params(ModelKind::Abtf { patch: 3 }).mean(true);
     let model = done(fit_cluster(&source, &params, &NoProgress).unwrap());
     assert!(model.channel(ModelChannel::LogY).mean().is_some());
     let dir = tempfile::tempdir().unwrap();
@@ -316,8 +302,7 @@ fn fits_record_the_training_range() {
     assert_eq!(single.info().value_range, Some(want));
 
     let dir = tempfile::tempdir().unwrap();
-    let sharded_params =
-        ClusterFitParams { checkpoint_dir: Some(dir.path().to_path_buf()), ..params.clone() };
+    let sharded_params = params.clone().checkpoint_dir(dir.path().to_path_buf());
     for index in 0..source.len() {
         fit_material(&source, index, &sharded_params).unwrap();
     }

@@ -91,13 +91,7 @@ fn files(count: usize) -> (tempfile::TempDir, Vec<std::path::PathBuf>) {
 }
 
 fn params(kind: ModelKind, k: usize) -> ClusterFitParams {
-    ClusterFitParams {
-        kind,
-        components: [k; 3],
-        keep: 64,
-        fitter: Fitter::ExactSvd,
-        ..ClusterFitParams::default()
-    }
+    ClusterFitParams::new(kind).components([k; 3]).keep(64).fitter(Fitter::ExactSvd)
 }
 
 /// The dense path's data matrix of one channel and the exact product of the stored
@@ -245,7 +239,7 @@ fn centred_fit_uses_the_dense_path() {
     let (_dir, paths) = files(1);
     let factored = FileSource::new(paths.clone(), ReadOptions::default());
     let dense = Dense(FileSource::new(paths, ReadOptions::default()));
-    let p = ClusterFitParams { mean: true, ..params(ModelKind::Abrdf, 4) };
+    let p = params(ModelKind::Abrdf, 4).mean(true);
     let a = fit_material(&factored, 0, &p).unwrap();
     let b = fit_material(&dense, 0, &p).unwrap();
     assert_eq!(a, b);
@@ -261,8 +255,7 @@ fn factored_checkpoints_and_cluster_fit() {
     let factored = FileSource::new(paths.clone(), ReadOptions::default());
     let dense = Dense(FileSource::new(paths.clone(), ReadOptions::default()));
     let ck_dir = dir.path().join("ck");
-    let p =
-        ClusterFitParams { checkpoint_dir: Some(ck_dir.clone()), ..params(ModelKind::Abrdf, K) };
+    let p = params(ModelKind::Abrdf, K).checkpoint_dir(ck_dir.clone());
     let fit = fit_material(&factored, 1, &p).unwrap();
     for c in ModelChannel::ALL {
         let ck = Checkpoint::load(&ck_dir.join(Checkpoint::file_name(1, "mat1", c))).unwrap();
