@@ -45,11 +45,7 @@ fn main() {
         if s.accepted { acc_time += dt } else { rej_time += dt }
     }
     let el = t.elapsed().as_secs_f64();
-    println!(
-        "evals per step: {}",
-        btf_sampling::fast::EVALS.load(std::sync::atomic::Ordering::Relaxed) as f64
-            / fast_steps as f64
-    );
+    println!("evals per step: {}", fast.stats().evaluations as f64 / fast_steps as f64);
     let acc = fast.accepted();
     println!(
         "fast: {fast_steps} steps in {el:.2} s = {:.1} steps/s; {acc} accepted ({:.1} ms each), rejected {:.1} ms each; κ = {}",

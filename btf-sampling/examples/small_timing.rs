@@ -25,16 +25,14 @@ fn main() {
     let rows = Arc::new(PairRows::new(&model));
     for method in [Alg1Method::Naive, Alg1Method::Fast] {
         let mut run = Alg1Run::new(rows.clone(), 9, 7, method).unwrap();
-        let e0 = btf_sampling::fast::EVALS.load(std::sync::atomic::Ordering::Relaxed);
         let t = Instant::now();
         for _ in 0..300 {
             run.step().unwrap();
         }
-        let e1 = btf_sampling::fast::EVALS.load(std::sync::atomic::Ordering::Relaxed);
         println!(
             "{method:?}: {:.3} ms/step, {} evals/step, {} accepted",
             t.elapsed().as_secs_f64() * 1e3 / 300.0,
-            (e1 - e0) as f64 / 300.0,
+            run.stats().evaluations as f64 / 300.0,
             run.accepted()
         );
     }

@@ -51,6 +51,18 @@ pub struct Step {
     pub accepted: bool,
 }
 
+/// What a run of Algorithm 1 has done so far ([`Alg1Run::stats`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SelectionStats {
+    /// Proposals made.
+    pub steps: usize,
+    /// Proposals kept.
+    pub accepted: usize,
+    /// Inertia evaluations of the fast tracker (`O(k·R²)` each, over both extremes); 0
+    /// for [`Alg1Method::Naive`], which takes one SVD per proposal instead.
+    pub evaluations: usize,
+}
+
 /// A running Algorithm 1: the random stream, the selection and the `κ` tracker.
 pub struct Alg1Run {
     rows: Arc<PairRows>,
@@ -114,6 +126,15 @@ impl Alg1Run {
     /// Proposals kept so far.
     pub fn accepted(&self) -> usize {
         self.accepted
+    }
+
+    /// Proposals, accepts and evaluations so far.
+    pub fn stats(&self) -> SelectionStats {
+        SelectionStats {
+            steps: self.steps,
+            accepted: self.accepted,
+            evaluations: self.tracker.evaluations(),
+        }
     }
 
     /// One proposal: draw a slot and an unused pair, evaluate, keep iff `κ` does not

@@ -13,6 +13,11 @@ pub(crate) trait KappaTracker: Send {
     fn propose(&mut self, slot: usize, added: usize) -> Result<f64>;
     /// Makes the last proposal the current selection.
     fn commit(&mut self) -> Result<()>;
+    /// Inertia evaluations made so far (the fast tracker's unit of work; none for the
+    /// reference).
+    fn evaluations(&self) -> usize {
+        0
+    }
     /// Tuning of the fast tracker (columns of pending updates before a rebase).
     fn set_pending_limit(&mut self, _limit: usize) -> Result<()> {
         Ok(())

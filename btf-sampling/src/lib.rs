@@ -35,8 +35,7 @@
 pub mod alg1;
 mod by_name;
 mod error;
-#[doc(hidden)]
-pub mod fast;
+mod fast;
 pub mod greedy;
 mod kappa;
 pub mod plot;

@@ -48,6 +48,15 @@ fn fast_and_naive_agree_step_by_step() {
             accepted += usize::from(a.accepted);
         }
         assert_eq!(naive.selected(), fast.selected());
+        for run in [&naive, &fast] {
+            assert_eq!((run.stats().steps, run.stats().accepted), (300, accepted));
+        }
+        // The reference makes no inertia evaluations; the tracked path at least one per
+        // extreme and proposal (the small-k path may answer from the submatrix alone).
+        assert_eq!(naive.stats().evaluations, 0);
+        if pending.is_some() {
+            assert!(fast.stats().evaluations >= 2 * 300, "{:?}", fast.stats());
+        }
         // Both outcomes occur, so the agreement is not vacuous.
         assert!((3..=297).contains(&accepted), "{accepted} accepted");
     }
