@@ -151,6 +151,10 @@ pub(crate) fn read_header<R: Read + Seek>(
 
 /// Decodes the crop's ABRDFs into a [`Btf`] (channel values as stored; the cosine flag is
 /// applied by the caller).
+///
+/// One function although long: a straight-line decode (storage index per texel, then one
+/// read per run of stored texels or per selected pair) whose steps share the output, the
+/// buffer and the store closure.
 pub(crate) fn read_data<R: Read + Seek>(
     input: &mut Input<R>,
     header: &BdiHeader,

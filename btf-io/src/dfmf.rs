@@ -140,7 +140,7 @@ pub(crate) fn read_header<R: Read + Seek>(
 }
 
 /// Decodes the stored (decorrelated) channel values of the crop with at most `k` components
-/// per channel. Colour model and cosine are the caller's (see `format::finish`).
+/// per channel. Colour model and cosine are the caller's (see `format.rs` and `decode.rs`).
 pub(crate) fn read_data<R: Read + Seek>(
     input: &mut Input<R>,
     header: &DfmfHeader,

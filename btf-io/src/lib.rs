@@ -19,10 +19,13 @@
 
 mod any;
 mod bdi;
+mod decode;
 mod dfmf;
 mod exr;
 #[cfg(test)]
 mod factor_tests;
+mod factors;
+mod file_source;
 mod fmf;
 mod format;
 mod header;
@@ -43,9 +46,11 @@ pub use exr::{
     ExrOptions, ExrPixel, PlanarImage, read_exr_image, read_texture_exr, write_abrdf_exr,
     write_exr_image, write_texture_exr,
 };
+pub use factors::read_dfmf_factors;
+pub use file_source::FileSource;
 pub use format::{
-    FileInfo, FileSource, Format, ReadOptions, WriteOptions, color_model_name, detect, inspect,
-    parse_header_bytes, read, read_bytes, read_dfmf_factors, read_with, write, write_with,
+    FileInfo, Format, ReadOptions, WriteOptions, color_model_name, detect, inspect,
+    parse_header_bytes, read, read_bytes, read_with, write, write_with,
 };
 pub use header::Signature;
 pub use manifest::{
