@@ -1,0 +1,106 @@
+//! The last step of a sharded fit: a folder of checkpoints merged into the cluster model.
+
+use std::path::{Path, PathBuf};
+
+use btf_color::ModelChannel;
+
+use crate::{ClusterModel, Error, Result, TreeMerge};
+
+use super::assemble::{add_ranges, assemble};
+use super::checkpoint::is_checkpoint_name;
+use super::*;
+
+/// The final step of a sharded fit: merges every checkpoint in `dir` (as written by
+/// [`fit_material`] jobs) into the cluster model, in material order along the same tree
+/// as [`fit_cluster`], keeping `keep` components (default: the `keep` the jobs were run
+/// with). Only files named as [`Checkpoint::file_name`] makes them are considered; only
+/// headers are read up front, each basis is loaded when its turn comes.
+///
+/// # Errors
+/// [`Error::Mismatch`] if no checkpoints are found, some materials or channels are
+/// missing, or the checkpoints disagree in parameters or samplings; as [`Checkpoint::load`].
+pub fn merge_checkpoints(dir: &Path, keep: Option<usize>) -> Result<ClusterModel> {
+    let mut heads = Vec::new();
+    for path in btf_io::list_files(dir)? {
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+        if is_checkpoint_name(name) {
+            heads.push((Checkpoint::load_header(&path)?, path));
+        }
+    }
+    let Some((first, first_path)) = heads.first().map(|(h, p)| (h.clone(), p.clone())) else {
+        return Err(Error::Mismatch(format!(
+            "no checkpoints (*.safetensors) in {}",
+            dir.display()
+        )));
+    };
+    let total = first.total;
+    let mut slots: Vec<[Option<PathBuf>; 3]> = vec![[None, None, None]; total];
+    let mut names = vec![String::new(); total];
+    for (h, path) in &heads {
+        let same_run = h.total == total
+            && ModelChannel::ALL
+                .iter()
+                .all(|&c| h.params.fingerprint(c) == first.params.fingerprint(c))
+            && h.params.keep == first.params.keep
+            && h.lights.same_directions(&first.lights, 1e-9)
+            && h.views.same_directions(&first.views, 1e-9);
+        if !same_run || h.index >= total {
+            return Err(Error::Mismatch(format!(
+                "{} and {} come from different runs (parameters, samplings or material count differ)",
+                path.display(),
+                first_path.display()
+            )));
+        }
+        let slot = &mut slots[h.index][h.channel.index()];
+        if slot.is_some() {
+            return Err(Error::Mismatch(format!(
+                "two checkpoints for material {} {}",
+                h.index,
+                h.channel.name()
+            )));
+        }
+        *slot = Some(path.clone());
+        names[h.index] = h.material.clone();
+    }
+    let missing: Vec<String> = slots
+        .iter()
+        .enumerate()
+        .flat_map(|(i, s)| {
+            ModelChannel::ALL
+                .iter()
+                .filter(move |c| s[c.index()].is_none())
+                .map(move |c| format!("{i}:{}", c.name()))
+        })
+        .collect();
+    if !missing.is_empty() {
+        return Err(Error::Mismatch(format!(
+            "{} of {} checkpoints missing in {} (material:channel {}); rerun those jobs",
+            missing.len(),
+            3 * total,
+            dir.display(),
+            missing.join(", ")
+        )));
+    }
+    let mut params = first.params.clone();
+    if let Some(k) = keep {
+        params.keep = k;
+    }
+    params.check()?;
+    let mut trees: [TreeMerge; 3] = std::array::from_fn(|_| TreeMerge::new(params.keep));
+    let mut samples = 0u64;
+    let (mut range, mut range_known) = (None, true);
+    for slot in &slots {
+        let mut ranges = [None; 3];
+        for (c, path) in ModelChannel::ALL.iter().zip(slot) {
+            let ck = Checkpoint::load(path.as_ref().expect("checked"))?;
+            if *c == ModelChannel::LogY {
+                samples += ck.space.samples;
+            }
+            ranges[c.index()] = ck.value_range;
+            trees[c.index()].push(ck.space)?;
+        }
+        add_ranges(&mut range, &mut range_known, ranges);
+    }
+    Ok(assemble(trees, &params, &first.lights, &first.views, names, samples)?
+        .with_value_range(range.filter(|_| range_known)))
+}
