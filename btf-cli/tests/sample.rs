@@ -103,17 +103,15 @@ fn sample_then_plot() {
             );
         }
         let png = dir.path().join(format!("{strategy}.png"));
-        let out = btf(&[
-            "plot-samples",
-            out_file.to_str().unwrap(),
-            "-o",
-            png.to_str().unwrap(),
-            "--pixels",
-            "120",
-        ]);
+        let out = btf(&["plot-samples", out_file.to_str().unwrap(), "-o", png.to_str().unwrap()]);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let img = image::open(&png).unwrap();
-        assert_eq!((img.width(), img.height()), (240, 120));
+        assert_eq!((img.width(), img.height()), (1000, 600));
+        let svg = std::fs::read_to_string(png.with_extension("svg")).unwrap();
+        assert!(
+            svg.contains("cameras (") && svg.contains("θ = 60°"),
+            "labelled SVG beside the PNG"
+        );
     }
     // k = 10 needs 10 pairs: a budget of 9 is refused with the numbers, exit status 1.
     let out =

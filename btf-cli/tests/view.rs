@@ -376,6 +376,9 @@ fn the_page_renders_as_btf_render_and_picks_as_btf_abrdf() {
             &format!("{},{}", camera[0], camera[1]),
             "--pixels",
             &size.to_string(),
+            // The page shades one ray per pixel.
+            "--samples",
+            "1",
             "--exposure",
             &exposure.to_string(),
             "-o",

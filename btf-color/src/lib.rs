@@ -1,5 +1,5 @@
 //! Colour models of the Bonn BTF files, and the dynamic-range reduction the sparse-BTF method
-//! fits its linear models in.
+//! fits its linear models in; and the sRGB transfer functions every picture goes through.
 //!
 //! The key transform is *colour model 11* (`Ylog_UdivY_VdivY`):
 //! `(Y, U, V) = YUV(R, G, B)` and `(ln(Y + ε), U / (Y + ε), V / (Y + ε))` with `ε = 1e-5`.
@@ -20,8 +20,10 @@
 //! ```
 
 mod models;
+mod transfer;
 
 pub use models::{ColorModel, ModelChannel};
+pub use transfer::{srgb_decode, srgb_encode, srgb8};
 
 /// The dynamic-range epsilon of the Bonn files (not stored in any file).
 pub const EPSILON: f64 = 1e-5;

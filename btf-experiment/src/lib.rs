@@ -12,18 +12,25 @@
 //! as files).
 
 mod figures;
+mod plot;
 mod preset;
 mod report;
 mod run;
+mod sheet;
 mod stage;
 
-pub use figures::{Figure4, plot_errors, plot_lines, plot_samples};
+pub use figures::{
+    DIFFERENCE_SCALE, FIGURE4_ORDER, Figure4, plot_difference, plot_errors, plot_lines,
+    plot_samples,
+};
+pub use plot::{FONT_FAMILY, log_ticks, nice_ticks, tick_label};
 pub use preset::{PAPER_TABLE1, PAPER_TABLE2, Preset};
 pub use report::{ExperimentReport, write_report};
 pub use run::{
     CLASS_RESULT_VERSION, ClassResult, MemorySource, SamplingResult, SweepPoint, run_class,
     run_experiment, sweep_budgets,
 };
+pub use sheet::write_contact_sheet;
 pub use stage::{StageStat, Stopwatch};
 
 /// Errors of an experiment run.

@@ -245,7 +245,14 @@ impl ExperimentReport {
             }
         }
         s.push_str("\n## Figures\n\n");
-        s.push_str("- `figures/table2.svg|png`: Table 2 as bars.\n- `figures/<class>-samples-<model>-<strategy>.png`: figure 3b, lights (left) and views (right) on the parabolic disk, marker size by use.\n- `figures/<class>-figure4.png`: renderings on a draped cloth: truth, ABRDF pmap, ABRDF optimised, ABTF pmap, ABTF optimised; `<class>-<label>-diff20.png`: 20× absolute difference of one texture.\n\n");
+        s.push_str("- `figures/table2.svg|png`: Table 2 as bars.\n- `figures/<class>-samples-<model>-<strategy>.svg|png`: figure 3b, lights (left) and cameras (right) on the parabolic disk, marker area proportional to the pairs using a direction.\n");
+        let order: Vec<String> = crate::FIGURE4_ORDER.iter().map(|l| figures::caption(l)).collect();
+        let _ = writeln!(
+            s,
+            "- `figures/<class>-figure4.png`: renderings on a draped cloth, left to right: truth, {}; below them the truth's texture at θ_l ≈ 45°, θ_v = 0° and each reconstruction's |Δ| there (colour bar up to 1/{}); `<class>-<label>-diff20.png`: that difference image alone, with its colour bar.\n",
+            order.join(", "),
+            crate::DIFFERENCE_SCALE
+        );
         if let Some(c) = self.classes.first() {
             let _ = writeln!(s, "![figure 4, {}](figures/{}-figure4.png)\n", c.class, c.class);
         }
@@ -422,9 +429,24 @@ pub fn write_report(dir: &Path, report: &ExperimentReport) -> Result<()> {
         for (model, list) in [("abrdf", &c.abrdf_samplings), ("abtf", &c.abtf_samplings)] {
             for r in list {
                 if let (Some(set), Some(s)) = (&r.set, &sampling) {
-                    let path =
-                        figures_dir.join(format!("{}-samples-{model}-{}.png", c.class, r.strategy));
-                    figures::plot_samples(&path, set, s, s)?;
+                    let stem = format!("{}-samples-{model}-{}", c.class, r.strategy);
+                    let title = format!(
+                        "{}, {}: {} ({} pairs, κ = {:.3e})",
+                        c.class,
+                        model.to_uppercase(),
+                        r.strategy,
+                        set.pairs.len(),
+                        r.kappa
+                    );
+                    figures::plot_samples(
+                        &figures_dir.join(format!("{stem}.svg")),
+                        &figures_dir.join(format!("{stem}.png")),
+                        &title,
+                        &set.pairs,
+                        s,
+                        s,
+                    )
+                    .map(drop)?;
                 }
             }
         }
@@ -447,14 +469,16 @@ pub fn write_report(dir: &Path, report: &ExperimentReport) -> Result<()> {
     figures::plot_errors(
         &figures_dir.join("table2.svg"),
         &figures_dir.join("table2.png"),
-        "Reconstruction error, log Y (%)",
+        "Reconstruction error of the held-out material, log Y",
+        "relative error ‖Δ‖/‖Y‖ of log Y (%)",
         &classes,
         &series,
     )?;
     if report.has_sweeps() {
-        for (sweep, x_label) in
-            [("samples", "direction pairs measured"), ("basis", "basis vectors k")]
-        {
+        for (sweep, x_label) in [
+            ("samples", "direction pairs measured (log scale)"),
+            ("basis", "basis vectors k (log scale)"),
+        ] {
             for model in ["abrdf", "abtf"] {
                 let series: Vec<(String, Vec<(f64, f64)>)> = report
                     .classes
@@ -477,9 +501,13 @@ pub fn write_report(dir: &Path, report: &ExperimentReport) -> Result<()> {
                 figures::plot_lines(
                     &figures_dir.join(format!("{name}.svg")),
                     &figures_dir.join(format!("{name}.png")),
-                    &format!("{} reconstruction error vs {x_label}", model.to_uppercase()),
+                    &format!(
+                        "{} reconstruction error against {}",
+                        model.to_uppercase(),
+                        if sweep == "samples" { "pairs measured" } else { "basis size" }
+                    ),
                     x_label,
-                    "log Y error (%)",
+                    "relative error of log Y (%)",
                     &series,
                 )?;
             }

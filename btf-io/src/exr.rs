@@ -225,6 +225,25 @@ pub fn write_exr_image(path: &Path, image: &PlanarImage, options: &ExrOptions) -
     })
 }
 
+/// Writes a linear RGB picture (`width·height` pixels, row-major, row 0 on top) as a 32-bit
+/// float EXR with channels `R`, `G`, `B`, through [`write_exr_image`].
+///
+/// # Errors
+/// [`Error::Argument`] if `rgb` does not hold `width·height` pixels; I/O errors.
+pub fn write_rgb_exr(path: &Path, width: usize, height: usize, rgb: &[[f32; 3]]) -> Result<()> {
+    if rgb.len() != width * height {
+        return Err(Error::Argument(format!(
+            "{}: a {width}×{height} picture needs {} pixels, got {}",
+            path.display(),
+            width * height,
+            rgb.len()
+        )));
+    }
+    let data = Array3::from_shape_fn((3, height, width), |(c, y, x)| rgb[y * width + x][c]);
+    let image = PlanarImage { channels: ["R", "G", "B"].map(String::from).to_vec(), data };
+    write_exr_image(path, &image, &ExrOptions::default())
+}
+
 /// Writes the texture of `btf` at pair (`light`, `view`) as a linear EXR (see the module
 /// docs); the directions go into the `comments` attribute unless `options` sets one.
 pub fn write_texture_exr(
@@ -393,6 +412,25 @@ mod tests {
             }
         }
         btf
+    }
+
+    #[test]
+    fn rgb_picture_round_trip_is_exact() {
+        let dir = tempfile::tempdir().unwrap();
+        let rgb: Vec<[f32; 3]> =
+            (0..5 * 3).map(|i| [i as f32 / 14.0, 0.25, 2.0 * i as f32]).collect();
+        let path = dir.path().join("a.exr");
+        write_rgb_exr(&path, 5, 3, &rgb).unwrap();
+        let read = ::exr::prelude::read_first_rgba_layer_from_file(
+            &path,
+            |size, _| vec![[0f32; 3]; size.width() * size.height()],
+            |px: &mut Vec<[f32; 3]>, pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+                px[pos.y() * 5 + pos.x()] = [r, g, b]
+            },
+        )
+        .unwrap();
+        assert_eq!(read.layer_data.channel_data.pixels, rgb, "f32 EXR is lossless");
+        assert!(matches!(write_rgb_exr(&path, 4, 3, &rgb), Err(Error::Argument(_))));
     }
 
     #[test]

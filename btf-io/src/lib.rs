@@ -1,5 +1,6 @@
 //! The files a measured material travels in: the Bonn formats (BDI, DFMF, FMF), UBO2003 /
-//! ATRIUM archives, OpenEXR images and exr-dir folders of measured images.
+//! ATRIUM archives, OpenEXR images, exr-dir folders of measured images, and 8-bit PNG
+//! pictures (the workspace's one PNG writer).
 //!
 //! The data model itself ([`Btf`], [`Sampling`], [`Progress`], [`Limits`],
 //! [`MaterialSource`], [`write_atomic`], [`Error`]) is btf-core's, re-exported here so that
@@ -28,6 +29,7 @@ mod format;
 mod header;
 mod manifest;
 mod planes;
+mod png;
 mod selection;
 mod ubo2003;
 
@@ -41,7 +43,7 @@ pub use btf_core::{
 pub use dfmf::write_dfmf_factors;
 pub use exr::{
     ExrOptions, ExrPixel, PlanarImage, read_exr_image, read_texture_exr, write_abrdf_exr,
-    write_exr_image, write_texture_exr,
+    write_exr_image, write_rgb_exr, write_texture_exr,
 };
 pub use format::{
     FileInfo, FileSource, Format, ReadOptions, WriteOptions, color_model_name, detect, inspect,
@@ -53,8 +55,9 @@ pub use manifest::{
     MeasuredImage, MeasuredSet, Product, WriterInfo, build_exr_dir, read_exr_dir, read_exr_dir_btf,
     read_manifest, write_exr_dir, write_exr_dir_with,
 };
+pub use png::{PngColor, write_png, write_rgb_png};
 pub use selection::Crop;
 pub use ubo2003::{
     Ubo2003Info, Ubo2003Kind, Ubo2003Options, inspect_ubo2003, parse_member_name, read_ubo2003,
-    read_ubo2003_with, srgb_to_linear,
+    read_ubo2003_with,
 };

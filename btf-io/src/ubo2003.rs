@@ -93,12 +93,6 @@ pub fn parse_member_name(name: &str) -> Option<([u16; 4], Ubo2003Kind)> {
     Some((out, kind))
 }
 
-/// sRGB inverse transfer function (IEC 61966-2-1) of a value in `[0, 1]`.
-pub fn srgb_to_linear(v: f32) -> f32 {
-    let v = v as f64;
-    (if v <= 0.04045 { v / 12.92 } else { ((v + 0.055) / 1.055).powf(2.4) }) as f32
-}
-
 struct Member {
     index: usize,
     name: String,
@@ -407,7 +401,7 @@ pub fn read_ubo2003_with(
     let pair_of = |m: &Member| view_pos[&m.view] * nl + light_pos[&m.light];
     listing.members.sort_by_key(pair_of);
     let lut: Option<[f32; 256]> =
-        options.srgb.then(|| std::array::from_fn(|v| srgb_to_linear(v as f32 / 255.0)));
+        options.srgb.then(|| std::array::from_fn(|v| btf_color::srgb_decode(v as f32 / 255.0)));
 
     // The first image fixes the size; the crop and the BTF's memory are checked before
     // anything else is decoded.
@@ -682,7 +676,7 @@ mod tests {
         // sRGB decoding maps each 8-bit level through the curve (same JPEG decode).
         let srgb =
             read_ubo2003(&path, &Ubo2003Options { srgb: true, ..Default::default() }).unwrap();
-        let lut: [f32; 256] = std::array::from_fn(|v| srgb_to_linear(v as f32 / 255.0));
+        let lut: [f32; 256] = std::array::from_fn(|v| btf_color::srgb_decode(v as f32 / 255.0));
         for (a, b) in btf.data().iter().zip(srgb.data()) {
             assert_eq!(lut[(a * 255.0).round() as usize], *b);
         }
@@ -811,16 +805,6 @@ mod tests {
         assert!(parse_member_name("__MACOSX/x/._tl000 pl000 tv000 pv000.jpg").is_none());
         assert!(parse_member_name("tl0x0 pl000 tv000 pv000.jpg").is_none());
         assert!(parse_member_name("pl000 tv000 pv000.jpg").is_none());
-    }
-
-    #[test]
-    fn srgb_curve_closed_forms() {
-        assert_eq!(srgb_to_linear(0.0), 0.0);
-        assert!((srgb_to_linear(1.0) - 1.0).abs() < 1e-7);
-        // Linear segment below 0.04045: v/12.92.
-        assert!((srgb_to_linear(0.04) - 0.04 / 12.92).abs() < 1e-9);
-        // Mid grey: ((0.5 + 0.055)/1.055)^2.4 = 0.21404114.
-        assert!((srgb_to_linear(0.5) - 0.214_041_14).abs() < 1e-7);
     }
 
     #[test]

@@ -129,15 +129,6 @@ pub enum Error {
     /// The caller's progress sink asked to stop.
     #[error("cancelled")]
     Cancelled,
-    /// Writing an image failed.
-    #[error("{}: {source}", path.display())]
-    Image {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        #[source]
-        source: image::ImageError,
-    },
     /// From the model crate.
     #[error(transparent)]
     Model(#[from] btf_model::Error),

@@ -62,9 +62,9 @@ pub use material::{
 };
 pub use measurement::{DEFAULT_DIRECTION_TOLERANCE_DEG, Measurement, Noise, match_directions};
 pub use metrics::{
-    ChannelErrors, RgbComparison, btf_relative_error, channel_errors, compare_rgb,
-    difference_image, error_map, out_of_range_fraction, projection_error, projection_errors, psnr,
-    psnr_clamped, relative_error, write_png,
+    ChannelErrors, RgbComparison, btf_relative_error, channel_errors, compare_rgb, difference_map,
+    error_map, out_of_range_fraction, projection_error, projection_errors, psnr, psnr_clamped,
+    relative_error,
 };
 pub use patches::{DEFAULT_BATCH_BYTES, PatchGrid};
 pub use reconstructor::{Reconstructor, SolveInfo, Solver, default_rcond, project_into};

@@ -1,8 +1,6 @@
 //! Error measures: relative Frobenius error per channel, RGB PSNR, a per-texel error map
 //! and the paper's 20× absolute-difference image.
 
-use std::path::Path;
-
 use btf_io::Btf;
 use ndarray::Array2;
 use rayon::prelude::*;
@@ -390,20 +388,19 @@ pub fn error_map(reference: &Btf, estimate: &Btf) -> Result<Array2<f32>> {
     Ok(Array2::from_shape_fn((h, w), |(y, x)| (sums[y * w + x] / (n * nc) as f64).sqrt() as f32))
 }
 
-/// The paper's difference image: `|estimate − reference|` of the first three channels at
-/// one (light, view) pair, multiplied by `scale` (the paper uses 20), clamped to [0, 1]
-/// and quantised to 8 bits, linear (no gamma), row 0 on top.
+/// The difference image of one (light, view) pair: per texel `|estimate − reference|`
+/// averaged over the first three channels, unscaled, row 0 on top (`map[[y, x]]`). The
+/// paper shows it 20× enlarged in value; a figure maps it to colours with a colour bar.
 ///
 /// # Errors
 /// [`Error::Mismatch`] for different shapes or fewer than three channels,
 /// [`Error::PairOutOfRange`].
-pub fn difference_image(
+pub fn difference_map(
     reference: &Btf,
     estimate: &Btf,
     light: usize,
     view: usize,
-    scale: f32,
-) -> Result<image::RgbImage> {
+) -> Result<Array2<f32>> {
     check_same(reference, estimate)?;
     if reference.channel_count() < 3 {
         return Err(Error::Mismatch("a difference image needs three channels".into()));
@@ -413,29 +410,14 @@ pub fn difference_image(
         return Err(Error::PairOutOfRange { light, view, lights: nl, views: nv });
     }
     let (w, h) = (reference.width(), reference.height());
-    let mut img = image::RgbImage::new(w as u32, h as u32);
-    for (x, y, px) in img.enumerate_pixels_mut() {
-        for c in 0..3 {
-            let d = (estimate.value(c, x as usize, y as usize, light, view)
-                - reference.value(c, x as usize, y as usize, light, view))
-            .abs()
-                * scale;
-            px.0[c] = (d.clamp(0.0, 1.0) * 255.0).round() as u8;
-        }
-    }
-    Ok(img)
-}
-
-/// Writes an 8-bit RGB image as PNG, atomically.
-///
-/// # Errors
-/// [`Error::Image`] if encoding fails, [`Error::Io`] if writing does.
-pub fn write_png(path: &Path, img: &image::RgbImage) -> Result<()> {
-    let mut bytes = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut bytes), image::ImageFormat::Png)
-        .map_err(|source| Error::Image { path: path.to_path_buf(), source })?;
-    btf_io::write_atomic(path, &bytes)?;
-    Ok(())
+    Ok(Array2::from_shape_fn((h, w), |(y, x)| {
+        (0..3)
+            .map(|c| {
+                (estimate.value(c, x, y, light, view) - reference.value(c, x, y, light, view)).abs()
+            })
+            .sum::<f32>()
+            / 3.0
+    }))
 }
 
 #[cfg(test)]
@@ -495,10 +477,12 @@ mod tests {
         let n = r.pairs() as f64;
         assert!((f64::from(map[[0, 0]]) - (0.25 / (3.0 * n)).sqrt()).abs() < 1e-7);
         assert_eq!(map[[0, 1]], 0.0);
-        let img = difference_image(&r, &e, 3, 1, 20.0).unwrap();
-        assert_eq!(img.get_pixel(0, 0).0, [255, 0, 0]);
-        assert_eq!(img.get_pixel(1, 0).0, [0, 0, 0]);
-        assert_eq!(difference_image(&r, &e, 3, 0, 20.0).unwrap().get_pixel(0, 0).0, [0, 0, 0]);
+        // Texel 0, channel 0 is off by 0.5 at (light 3, view 1): the mean over RGB is 0.5/3.
+        let map = difference_map(&r, &e, 3, 1).unwrap();
+        assert_eq!(map.dim(), (r.height(), r.width()));
+        assert!((map[[0, 0]] - 0.5 / 3.0).abs() < 1e-7);
+        assert_eq!(map[[0, 1]], 0.0);
+        assert_eq!(difference_map(&r, &e, 3, 0).unwrap()[[0, 0]], 0.0);
     }
 
     /// The linear-RGB figures of `compare_rgb` against a direct computation written out

@@ -70,10 +70,19 @@ fn main() {
             Shape::Plane | Shape::Cloth => Camera { theta_deg: 50.0, ..Camera::default() },
             _ => Camera::default(),
         };
-        let scene = Scene { shape, camera, light, size: [384, 384], tiling: 4.0, exposure: 0.0 };
+        let scene = Scene {
+            shape,
+            camera,
+            light,
+            size: [384, 384],
+            tiling: 4.0,
+            exposure: 0.0,
+            samples: 3,
+        };
         let img = render(&btf, &scene, &NoProgress).unwrap();
-        img.write_png(&out.join(format!("{shape}.png"))).unwrap();
-        img.write_exr(&out.join(format!("{shape}.exr"))).unwrap();
+        save_png(&out.join(format!("{shape}.png")), &img);
+        btf_io::write_rgb_exr(&out.join(format!("{shape}.exr")), img.width, img.height, &img.rgb)
+            .unwrap();
     }
     let scene = Scene {
         shape: Shape::Cloth,
@@ -82,6 +91,12 @@ fn main() {
         size: [384, 384],
         tiling: 4.0,
         exposure: 0.0,
+        samples: 3,
     };
-    render(&btf, &scene, &NoProgress).unwrap().write_png(&out.join("cloth-point.png")).unwrap();
+    save_png(&out.join("cloth-point.png"), &render(&btf, &scene, &NoProgress).unwrap());
+}
+
+fn save_png(path: &std::path::Path, img: &btf_render::Image) {
+    let (w, h) = (img.width as u32, img.height as u32);
+    btf_io::write_png(path, w, h, btf_io::PngColor::Rgb, &img.to_srgb8()).unwrap();
 }

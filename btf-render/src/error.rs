@@ -2,9 +2,6 @@
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// Writing an image failed (the path is in the inner error).
-    #[error(transparent)]
-    Io(#[from] btf_core::Error),
     /// A sampling that cannot be triangulated.
     #[error("sampling {name}: {what}")]
     Sampling {

@@ -6,7 +6,8 @@
 //! its sampled directions as the Bonn tools do (spec §3): barycentric weights in a
 //! Delaunay triangulation of the parabolic disk, extended by a virtual ring below the
 //! horizon whose weights are dropped ([`DirectionInterpolator`]). Light and view are
-//! interpolated independently. Texels wrap. Output: linear OpenEXR and tone-mapped PNG.
+//! interpolated independently. Texels wrap. Output: a linear RGB [`Image`]
+//! (btf-io writes it as EXR, or as PNG from [`Image::to_srgb8`]).
 //!
 //! Design decision: a BTF value is reflected radiance per unit irradiance onto a surface
 //! facing the light, `cos θ_l` included (see [`render`]); the renderer multiplies by the
@@ -30,7 +31,7 @@ mod render;
 mod scene;
 
 pub use error::{Error, Result};
-pub use image::{Image, srgb_encode};
+pub use image::Image;
 pub use interp::{DirectionInterpolator, Weights};
 pub use render::{BtfSampler, multiply_cosine, render};
-pub use scene::{Camera, Hit, Light, MAX_SIZE, Scene, Shape, Vec3};
+pub use scene::{Camera, Hit, Light, MAX_SAMPLES, MAX_SIZE, Scene, Shape, Vec3};

@@ -125,19 +125,55 @@ struct Pixel<'s, 'a> {
     scale: f64,
 }
 
+/// How far above the horizon a view that arrives below it is put (`z` of the clamped
+/// direction, about 0.06°).
+const HORIZON_Z: f64 = 1e-3;
+
 impl Pixel<'_, '_> {
+    /// The mean of the pixel's `samples²` stratified rays (see [`Scene::samples`]),
+    /// accumulated in `f64` in a fixed order.
     fn shade(&self, x: usize, y: usize) -> [f32; 3] {
         let [w, h] = self.scene.size;
-        let d = self.frame.ray(x, y, w, h);
-        let Some(hit) = self.scene.shape.intersect(&self.frame.eye, &d) else {
+        let n = self.scene.samples;
+        let mut sum = [0f64; 3];
+        for j in 0..n {
+            for i in 0..n {
+                let (px, py) = (
+                    x as f64 + (i as f64 + 0.5) / n as f64,
+                    y as f64 + (j as f64 + 0.5) / n as f64,
+                );
+                let c = self.shade_ray(&self.frame.ray_at(px, py, w, h));
+                for k in 0..3 {
+                    sum[k] += f64::from(c[k]);
+                }
+            }
+        }
+        sum.map(|s| (s / (n * n) as f64) as f32)
+    }
+
+    /// One camera ray.
+    ///
+    /// Below the horizon: a light at or below the local horizon reflects nothing (the
+    /// point faces away from it; the BTF's values, `cos θ_l` included, go to 0 there, so
+    /// the picture stays continuous). A *view* at or below the horizon is clamped to just
+    /// above it ([`HORIZON_Z`]) instead of drawn black: the camera does see the point (it
+    /// is the ray's first hit), and on the cloth's folds the smooth normal can lean a
+    /// little past the ray at the silhouettes, where black pixels read as holes in the
+    /// surface; the BTF's grazing-view value is the closest thing it has to what is seen.
+    fn shade_ray(&self, d: &crate::Vec3) -> [f32; 3] {
+        let Some(hit) = self.scene.shape.intersect(&self.frame.eye, d) else {
             return [0.0; 3];
         };
         let (to_light, irradiance, dist) = self.scene.light.at(&hit.position);
         let l = hit.to_local(&to_light);
-        let v = hit.to_local(&-d);
-        // Light or view at or below the local horizon: no light reflected towards the camera.
-        if l[2] <= 0.0 || v[2] <= 0.0 || self.scene.shape.occluded(&hit, &to_light, dist) {
+        let mut v = hit.to_local(&-d);
+        if l[2] <= 0.0 || self.scene.shape.occluded(&hit, &to_light, dist) {
             return [0.0; 3];
+        }
+        if v[2] < HORIZON_Z {
+            let r = (v[0] * v[0] + v[1] * v[1]).sqrt();
+            let s = (1.0 - HORIZON_Z * HORIZON_Z).sqrt();
+            v = if r > 0.0 { [v[0] / r * s, v[1] / r * s, HORIZON_Z] } else { [s, 0.0, HORIZON_Z] };
         }
         let wl = self.sampler.lights.weights_parabolic(parabolic(l));
         let wv = self.sampler.view_interpolator().weights_parabolic(parabolic(v));
@@ -157,8 +193,10 @@ impl Pixel<'_, '_> {
 /// (`t`, `b = n × t`, `n` = the BTF's `x`, `y`, `z`), light and view directions in that
 /// frame, the BTF interpolated between its sampled directions ([`BtfSampler`]) at the
 /// texel `(⌊frac(u·tiling)·W⌋, ⌊frac(v·tiling)·H⌋)` (nearest texel, wrapping), times the
-/// light's irradiance and `2^exposure`. Background, and points whose light or view is
-/// below the local horizon (or whose light is blocked, on the cloth), are black.
+/// light's irradiance and `2^exposure`, averaged over [`Scene::samples`]² stratified rays
+/// per pixel. Background, points whose light is below the local horizon and points whose
+/// light is blocked (on the cloth) are black; a view below the local horizon is clamped to
+/// it (see the shading of one ray, `Pixel::shade_ray`, for why).
 ///
 /// **Radiometric convention.** A BTF value is taken as reflected radiance per unit
 /// irradiance *onto a surface facing the light*, i.e. with the factor `cos θ_l` already

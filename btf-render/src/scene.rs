@@ -348,10 +348,17 @@ impl Camera {
 
 impl CameraFrame {
     /// The unit ray through the centre of pixel `(x, y)` (row 0 at the top).
+    #[cfg(test)]
     pub fn ray(&self, x: usize, y: usize, width: usize, height: usize) -> Vec3 {
+        self.ray_at(x as f64 + 0.5, y as f64 + 0.5, width, height)
+    }
+
+    /// The unit ray through the picture point `(px, py)` in pixel units (`(0, 0)` the
+    /// top-left corner of the picture, `(x + 0.5, y + 0.5)` the centre of pixel `(x, y)`).
+    pub fn ray_at(&self, px: f64, py: f64, width: usize, height: usize) -> Vec3 {
         let aspect = width as f64 / height as f64;
-        let sx = (2.0 * (x as f64 + 0.5) / width as f64 - 1.0) * self.tan_half * aspect;
-        let sy = (1.0 - 2.0 * (y as f64 + 0.5) / height as f64) * self.tan_half;
+        let sx = (2.0 * px / width as f64 - 1.0) * self.tan_half * aspect;
+        let sy = (1.0 - 2.0 * py / height as f64) * self.tan_half;
         (self.forward + self.right * sx + self.up * sy).normalize()
     }
 }
@@ -425,7 +432,15 @@ pub struct Scene {
     /// Exposure in stops: every pixel (EXR included) is multiplied by `2^exposure`.
     /// Default 0.
     pub exposure: f64,
+    /// Samples per pixel axis, 1 to [`MAX_SAMPLES`]: a pixel averages `samples²` rays
+    /// through the centres of an even `samples × samples` grid of sub-pixels (a fixed
+    /// stratified pattern, so a picture is deterministic). Default 1: one ray through the
+    /// pixel centre, as the viewer's fragment shader shades.
+    pub samples: usize,
 }
+
+/// Largest [`Scene::samples`] accepted (256 rays per pixel).
+pub const MAX_SAMPLES: usize = 16;
 
 impl Default for Scene {
     fn default() -> Self {
@@ -436,6 +451,7 @@ impl Default for Scene {
             size: [512, 512],
             tiling: 1.0,
             exposure: 0.0,
+            samples: 1,
         }
     }
 }
@@ -452,6 +468,12 @@ impl Scene {
         }
         if !(self.tiling.is_finite() && self.tiling > 0.0) {
             return Err(Error::Scene(format!("tiling {} must be positive", self.tiling)));
+        }
+        if self.samples == 0 || self.samples > MAX_SAMPLES {
+            return Err(Error::Scene(format!(
+                "{} samples per pixel axis outside 1…{MAX_SAMPLES}",
+                self.samples
+            )));
         }
         if !self.exposure.is_finite() {
             return Err(Error::Scene(format!("exposure {} must be finite", self.exposure)));

@@ -149,6 +149,7 @@ fn lambertian_sphere_matches_closed_form_shading() {
         size: [96, 80],
         tiling: 3.0,
         exposure: 0.5,
+        samples: 1,
     };
     let img = render(&btf, &scene, &NoProgress).unwrap();
     let to_light = sph(50.0, 30.0);
@@ -260,6 +261,7 @@ fn point_light_falls_off_with_the_inverse_square() {
         size: [40, 40],
         tiling: 1.0,
         exposure: 0.0,
+        samples: 1,
     };
     let img = render(&btf, &scene, &NoProgress).unwrap();
     let mut checked = 0;
@@ -301,6 +303,7 @@ fn texels_wrap_with_the_tiling() {
         size: [64, 64],
         tiling: 2.5,
         exposure: 0.0,
+        samples: 1,
     };
     let img = render(&btf, &scene, &NoProgress).unwrap();
     let mut seen = std::collections::BTreeSet::new();
@@ -371,4 +374,54 @@ fn rendering_is_deterministic_across_thread_counts_and_can_be_cancelled() {
     let mut model11 = btf.clone();
     model11.encode_model11().unwrap();
     assert!(matches!(render(&model11, &scene, &NoProgress), Err(Error::Unsupported { .. })));
+}
+
+/// A uniform material on the plane, seen obliquely: every sub-sample of an interior pixel
+/// sees the same value, so anti-aliasing leaves the interior as it is (to rounding of the
+/// mean) and only changes pixels on the plane's edge, which become partial coverage.
+#[test]
+fn anti_aliasing_changes_edge_pixels_not_the_uniform_interior() {
+    let dome = Sampling::regular_hemisphere(3, 8);
+    let btf = btf_from(dome.clone(), dome, 4, 4, |_, _, _, _| 0.25);
+    let base = Scene {
+        shape: Shape::Plane,
+        camera: Camera { theta_deg: 30.0, ..Camera::default() },
+        light: Light::Directional { theta_deg: 0.0, phi_deg: 0.0, irradiance: 1.0 },
+        size: [64, 64],
+        ..Scene::default()
+    };
+    let one = render(&btf, &base, &NoProgress).unwrap();
+    let four = render(&btf, &Scene { samples: 4, ..base }, &NoProgress).unwrap();
+    let (mut interior, mut edge_changed, mut edge) = (0, 0, 0);
+    for y in 0..64 {
+        for x in 0..64 {
+            let a = one.pixel(x, y)[1];
+            let b = four.pixel(x, y)[1];
+            // A pixel whose 3×3 neighbourhood is all plane (at one sample) is interior.
+            let all_plane = (y.saturating_sub(1)..=(y + 1).min(63))
+                .all(|j| (x.saturating_sub(1)..=(x + 1).min(63)).all(|i| one.pixel(i, j)[1] > 0.0));
+            let any_plane = (y.saturating_sub(1)..=(y + 1).min(63))
+                .any(|j| (x.saturating_sub(1)..=(x + 1).min(63)).any(|i| one.pixel(i, j)[1] > 0.0));
+            if all_plane {
+                interior += 1;
+                // 16 equal f32 values summed in f64 and divided: exact.
+                assert_eq!(a, b, "interior pixel ({x}, {y})");
+                assert!((a - 0.25).abs() < 1e-6);
+            } else if any_plane {
+                edge += 1;
+                if a != b {
+                    edge_changed += 1;
+                    assert!((0.0..=0.25 + 1e-6).contains(&b), "partial coverage lies between");
+                }
+            } else {
+                assert_eq!((a, b), (0.0, 0.0), "background stays black");
+            }
+        }
+    }
+    assert!(interior > 1000, "{interior} interior pixels");
+    // The band around the outline is about three pixels wide and the outline crosses about
+    // one of them per row and column: at least a quarter of the band changes.
+    assert!(edge_changed * 4 > edge, "{edge_changed} of {edge} edge pixels changed");
+    assert!(Scene { samples: 0, ..base }.validate().is_err());
+    assert!(Scene { samples: 17, ..base }.validate().is_err());
 }

@@ -39,7 +39,6 @@ mod error;
 pub mod fast;
 pub mod greedy;
 mod kappa;
-pub mod plot;
 pub mod pmap;
 pub mod product;
 pub mod random;

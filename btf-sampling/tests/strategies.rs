@@ -244,24 +244,3 @@ fn rows_and_measurement_rows() {
     }
     let _ = <dyn MeasurementStrategy>::name;
 }
-
-#[test]
-fn plot_marks_every_used_direction() {
-    use btf_sampling::plot::{LIGHT_COLOUR, VIEW_COLOUR, plot_sample_set, to_pixel};
-    let dome = Sampling::ubo_dome151();
-    let model = random_model(ModelKind::Abrdf, dome, 8, 17);
-    let set = strategy_by_name("pmap3", &StrategyParams::default())
-        .unwrap()
-        .select(&model, &Budget::pairs(0), 0, &NoProgress)
-        .unwrap();
-    let file = SampleSetFile::new(&set, &model, "m", serde_json::Value::Null).unwrap();
-    let fig = plot_sample_set(&file, 200);
-    assert_eq!((fig.width, fig.height, fig.rgb.len()), (400, 200, 400 * 200 * 3));
-    assert_eq!(fig.pixel(0, 0), [255, 255, 255]);
-    for d in &file.directions {
-        let (x, y) = to_pixel(200, 0, d.light);
-        assert_eq!(fig.pixel(x as usize, y as usize), LIGHT_COLOUR);
-        let (x, y) = to_pixel(200, 1, d.view);
-        assert_eq!(fig.pixel(x as usize, y as usize), VIEW_COLOUR);
-    }
-}

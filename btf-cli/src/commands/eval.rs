@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::bail;
-use btf_recon::{DEFAULT_BATCH_BYTES, Noise, ReconParams, difference_image, evaluate, write_png};
+use btf_recon::{DEFAULT_BATCH_BYTES, Noise, ReconParams, difference_map, evaluate};
 
 use super::guard_for;
 use btf_sampling::SampleSetFile;
@@ -70,13 +70,15 @@ pub struct Args {
     /// Seed of the noise and of the cross-validation folds.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Write the 20× absolute-difference image at this (light, view) pair.
+    /// Write the absolute-difference image at this (light, view) pair: |Δ| per texel (mean
+    /// of R, G, B) in colour, with a colour bar, enlarged to at least 256 pixels.
     #[arg(long, value_name = "L,V", value_parser = parse_pair, requires = "output")]
     pub error_image: Option<(usize, usize)>,
     /// The difference image (.png).
     #[arg(short, long, value_name = "err.png", requires = "error_image")]
     pub output: Option<PathBuf>,
-    /// Scale of the difference image.
+    /// Scale of the difference image: the colour bar ends at |Δ| = 1/SCALE (the paper's
+    /// 20× images end at 0.05); larger differences share its top colour.
     #[arg(long, default_value_t = 20.0)]
     pub scale: f32,
     /// The raw solution U(MU)⁺B̃, without the guard that bounds each channel by the
@@ -123,8 +125,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 full.views().len()
             );
         }
-        let img = difference_image(&full, &rec, l, v, args.scale)?;
-        write_png(path, &img)?;
+        if !(args.scale.is_finite() && args.scale > 0.0) {
+            bail!("--scale must be positive, got {}", args.scale);
+        }
+        let map = difference_map(&full, &rec, l, v)?;
+        let [tl, _] = full.lights().direction(l).degrees();
+        let [tv, _] = full.views().direction(v).degrees();
+        let title = format!("|Δ| at light {l} (θ = {tl:.0}°), view {v} (θ = {tv:.0}°)");
+        btf_experiment::plot_difference(path, &map, 1.0 / args.scale, &title)?;
         log::info!("wrote {}", path.display());
     }
     if args.json {

@@ -54,6 +54,11 @@ pub struct Args {
     /// Copies of the texture per tile of the shape's texture coordinates.
     #[arg(long, value_name = "N", default_value_t = 1.0)]
     pub tiling: f64,
+    /// Samples per pixel axis (anti-aliasing): each pixel averages N×N rays on a fixed
+    /// stratified grid; 1 shades the pixel centre only, as `btf view` does.
+    #[arg(long, value_name = "N", default_value_t = 3,
+          value_parser = clap::value_parser!(u32).range(1..=16))]
+    pub samples: u32,
     /// Multiply the linear values by this (default: for a PNG the 99th percentile of the
     /// lit pixels' brightest channel maps to 1; for an EXR 1).
     #[arg(long, value_name = "E")]
@@ -136,6 +141,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         size: args.pixels,
         tiling: args.tiling,
         exposure: 0.0,
+        samples: args.samples as usize,
     };
     let mut image = btf_render::render(&btf, &scene, &Bars::new())
         .with_context(|| format!("rendering {}", args.file.display()))?;
@@ -157,7 +163,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             *p = p.map(|c| (f64::from(c) * exposure) as f32);
         }
     }
-    image.write(&args.output)?;
+    write_picture(&args.output, png, &image)?;
     let value = serde_json::json!({
         "file": args.file.display().to_string(),
         "output": args.output.display().to_string(),
@@ -180,4 +186,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ),
         value,
     )
+}
+
+/// Writes the rendering as an 8-bit sRGB PNG or a linear 32-bit EXR.
+fn write_picture(
+    path: &std::path::Path,
+    png: bool,
+    image: &btf_render::Image,
+) -> anyhow::Result<()> {
+    if png {
+        let (w, h) = (u32::try_from(image.width)?, u32::try_from(image.height)?);
+        btf_io::write_png(path, w, h, btf_io::PngColor::Rgb, &image.to_srgb8())?;
+    } else {
+        btf_io::write_rgb_exr(path, image.width, image.height, &image.rgb)?;
+    }
+    Ok(())
 }

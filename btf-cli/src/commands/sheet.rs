@@ -5,8 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use btf_io::{Direction, ReadOptions, Sampling};
 use btf_synth::sheet::{
-    SHEET_LIGHT_PHI, SHEET_LIGHT_THETAS, SHEET_VIEW_PHI, SHEET_VIEW_THETAS, contact_sheet,
-    sheet_samplings,
+    SHEET_LIGHT_PHI, SHEET_LIGHT_THETAS, SHEET_VIEW_PHI, SHEET_VIEW_THETAS, sheet_samplings,
 };
 use btf_synth::{MaterialSpec, SynthOptions};
 
@@ -68,7 +67,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let btf = btf_io::read_with(path, &options, &bars)
             .with_context(|| format!("reading {}", path.display()))?;
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let title = format!("{name} {}x{}", btf.width(), btf.height());
+        let title = format!("{name} {}×{}", btf.width(), btf.height());
         (btf, title)
     } else {
         let spec = MaterialSpec::parse_name(&args.input, args.size as usize)
@@ -76,23 +75,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .with_context(|| format!("{} is neither a file nor a built-in material", args.input))?;
         let (lights, views) = sheet_samplings();
         let btf = btf_synth::generate(&spec, &lights, &views, &SynthOptions::default(), &bars)?;
-        (btf, format!("{} {}x{}", spec.name(), spec.size, spec.size))
+        (btf, format!("{} {}×{}", spec.name(), spec.size, spec.size))
     };
-    let image = contact_sheet(&btf, args.title.as_deref().unwrap_or(&default_title))?;
-    let mut encoded = Vec::new();
-    image::ImageEncoder::write_image(
-        image::codecs::png::PngEncoder::new(&mut encoded),
-        image.as_raw(),
-        image.width(),
-        image.height(),
-        image::ExtendedColorType::Rgb8,
-    )
-    .context("encoding the PNG")?;
-    btf_io::write_atomic(&args.output, &encoded)?;
+    let (width, height) = btf_experiment::write_contact_sheet(
+        &args.output,
+        &btf,
+        args.title.as_deref().unwrap_or(&default_title),
+    )?;
     let source = if path.exists() { "file" } else { "material" };
     let mut value = serde_json::json!({
         "output": args.output.display().to_string(),
-        "image": [image.width(), image.height()],
+        "image": [width, height],
         "width": btf.width(),
         "height": btf.height(),
         "lights": SHEET_LIGHT_THETAS.len(),
@@ -104,8 +97,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &format!(
             "wrote {} ({}×{} pixels: {} lights × {} views)\n",
             args.output.display(),
-            image.width(),
-            image.height(),
+            width,
+            height,
             SHEET_LIGHT_THETAS.len(),
             SHEET_VIEW_THETAS.len()
         ),

@@ -76,15 +76,8 @@ fn pick(
     Ok(i)
 }
 
-/// Linear → sRGB-encoded 8 bits.
-fn srgb8(v: f64) -> u8 {
-    let v = v.clamp(0.0, 1.0);
-    let e = if v <= 0.0031308 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
-    (e * 255.0).round() as u8
-}
-
 /// Writes an `H×W` image of 1 or 3 linear channels as an 8-bit sRGB PNG.
-fn write_png(
+fn write_texture_png(
     path: &Path,
     planes: &[ndarray::Array2<f32>],
     exposure: Option<f64>,
@@ -103,24 +96,15 @@ fn write_png(
         }
     };
     let pixels: Vec<u8> = (0..h * w)
-        .flat_map(|i| planes.iter().map(move |p| srgb8(f64::from(p[[i / w, i % w]]) * exposure)))
+        .flat_map(|i| {
+            planes
+                .iter()
+                .map(move |p| btf_color::srgb8((f64::from(p[[i / w, i % w]]) * exposure) as f32))
+        })
         .collect();
     let (w32, h32) = (u32::try_from(w)?, u32::try_from(h)?);
-    let color = if planes.len() == 3 {
-        image::ExtendedColorType::Rgb8
-    } else {
-        image::ExtendedColorType::L8
-    };
-    let mut encoded = Vec::new();
-    image::ImageEncoder::write_image(
-        image::codecs::png::PngEncoder::new(&mut encoded),
-        &pixels,
-        w32,
-        h32,
-        color,
-    )
-    .context("encoding the PNG")?;
-    btf_io::write_atomic(path, &encoded)?;
+    let color = if planes.len() == 3 { btf_io::PngColor::Rgb } else { btf_io::PngColor::Gray };
+    btf_io::write_png(path, w32, h32, color, &pixels)?;
     Ok(exposure)
 }
 
@@ -187,7 +171,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         3 => (0..3).map(|c| btf.texture(c, 0, 0)).collect(),
         n => bail!("a PNG holds 1 or 3 channels, {} has {n}", args.file.display()),
     };
-    let exposure = write_png(&args.output, &planes, args.exposure)?;
+    let exposure = write_texture_png(&args.output, &planes, args.exposure)?;
     super::report(
         args.json,
         &format!(

@@ -31,6 +31,7 @@ fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
                 "btf-sampling",
                 "btf-recon",
                 "btf-render",
+                "btf-io",
             ][..],
         ),
         (

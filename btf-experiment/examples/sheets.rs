@@ -1,8 +1,9 @@
 //! Writes a contact sheet per class (or for the materials named on the command line) into
-//! a directory: `cargo run --release -p btf-synth --example sheets -- OUT_DIR [SIZE] [NAMES…]`.
+//! a directory: `cargo run --release -p btf-experiment --example sheets -- OUT_DIR [SIZE] [NAMES…]`.
 
 use btf_core::NoProgress;
-use btf_synth::sheet::{contact_sheet, sheet_samplings};
+use btf_experiment::write_contact_sheet;
+use btf_synth::sheet::sheet_samplings;
 use btf_synth::{Class, MaterialSpec, SynthOptions, generate};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -19,8 +20,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (lights, views) = sheet_samplings();
     for spec in specs {
         let btf = generate(&spec, &lights, &views, &SynthOptions::default(), &NoProgress)?;
-        let img = contact_sheet(&btf, &format!("{} {}x{}", spec.name(), size, size))?;
-        img.save(dir.join(format!("{}.png", spec.name())))?;
+        let title = format!("{} {size}×{size}", spec.name());
+        write_contact_sheet(&dir.join(format!("{}.png", spec.name())), &btf, &title)?;
     }
     Ok(())
 }
