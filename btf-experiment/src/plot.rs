@@ -247,6 +247,8 @@ where
         .margin_top(16)
         .margin_bottom(16)
         .margin_right(8)
+        // Room on the left for the bar's rotated title.
+        .margin_left(24)
         .y_label_area_size(0)
         .right_y_label_area_size(58)
         .build_cartesian_2d(0.0..1.0, 0.0..max)?;

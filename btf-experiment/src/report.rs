@@ -431,7 +431,7 @@ pub fn write_report(dir: &Path, report: &ExperimentReport) -> Result<()> {
                 if let (Some(set), Some(s)) = (&r.set, &sampling) {
                     let stem = format!("{}-samples-{model}-{}", c.class, r.strategy);
                     let title = format!(
-                        "{}, {}: {} ({} pairs, κ = {:.3e})",
+                        "{}, {}: {} ({} pairs, κ = {:.4})",
                         c.class,
                         model.to_uppercase(),
                         r.strategy,

@@ -62,7 +62,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (lights, views, pairs) = samplings(&file);
     let (svg, png) = (args.output.with_extension("svg"), args.output.with_extension("png"));
     let title = format!(
-        "{}: {} pairs, {} lights, {} cameras (κ = {:.3e})",
+        "{}: {} pairs, {} lights, {} cameras (κ = {:.4})",
         file.strategy, file.cost.pairs, file.cost.lights, file.cost.cameras, file.kappa
     );
     let (w, h) = btf_experiment::plot_samples(&svg, &png, &title, &pairs, &lights, &views)?;
