@@ -38,7 +38,6 @@ mod error;
 mod fast;
 pub mod greedy;
 mod kappa;
-pub mod plot;
 pub mod pmap;
 pub mod product;
 pub mod random;
