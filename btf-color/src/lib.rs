@@ -171,7 +171,7 @@ mod tests {
                 assert!((s - expect).abs() < 8.0 * f64::EPSILON, "({i},{j}) = {s}");
             }
         }
-        // The spec's rounded RGB→YUV coefficients agree with the computed inverse.
+        // The rounded RGB→YUV coefficients of docs/formats.md §6.1 agree with the computed inverse.
         assert!((RGB_TO_YUV[0][0] - 0.29900201).abs() < 1e-8);
         assert!((RGB_TO_YUV[1][2] - 0.43600038).abs() < 1e-8);
         assert!((RGB_TO_YUV[2][1] + 0.51498796).abs() < 1e-8);

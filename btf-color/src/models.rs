@@ -2,7 +2,7 @@
 
 use crate::{EPSILON, Error, Result, yuv_to_rgb};
 
-/// A colour model of a DFMF file (spec §6.2): how the decoded channel values become RGB.
+/// A colour model of a DFMF file (docs/formats.md §6.2): how the decoded channel values become RGB.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum ColorModel {
@@ -182,7 +182,7 @@ mod tests {
     }
 
     /// Each decoder against its closed form on one sample, the expected values computed by
-    /// hand from the spec's formulas.
+    /// hand from the formulas of docs/formats.md §6.2.
     #[test]
     fn decoders_match_spec_formulas() {
         let mut out = [0.0f32; 3];

@@ -96,7 +96,7 @@ impl Limits {
     }
 }
 
-/// What the Bonn meta-data block carries (spec §2.1); metadata only, nothing applies it.
+/// What the Bonn meta-data block carries (docs/formats.md §2.1); metadata only, nothing applies it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Metadata {
     /// Measurement setup (≤ 79 bytes are written).
@@ -109,7 +109,7 @@ pub struct Metadata {
     pub ppmm: f32,
     /// RGB scale factor per channel.
     pub rgb_scale: [f32; 3],
-    /// Whether the stored values include the factor `cos θ_l` (spec §6.4).
+    /// Whether the stored values include the factor `cos θ_l` (docs/formats.md §6.4).
     pub cosine: bool,
     /// The measurement XML string.
     pub xml: String,

@@ -3,9 +3,9 @@
 use serde::{Deserialize, Serialize};
 
 /// A unit vector on the upper hemisphere of the sample's local frame: `z` is the surface
-/// normal, `x` the texture's column direction, `y` its row direction (spec §14 hint).
+/// normal, `x` the texture's column direction, `y` its row direction (docs/formats.md §14).
 ///
-/// Angles follow spec §3: `θ` is the inclination from +z, `φ` the azimuth from +x
+/// Angles follow docs/formats.md §3: `θ` is the inclination from +z, `φ` the azimuth from +x
 /// towards +y, both in radians.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Direction {

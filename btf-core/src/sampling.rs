@@ -11,7 +11,7 @@ pub struct Sampling {
     directions: Vec<Direction>,
 }
 
-/// Rings of the Bonn dome 1 (spec §10): inclination (deg), count, azimuth offset (deg).
+/// Rings of the Bonn dome 1 (docs/formats.md §10): inclination (deg), count, azimuth offset (deg).
 const DOME151_RINGS: [(f64, usize, f64); 10] = [
     (0.0, 1, 0.0),
     (11.0, 6, 15.0),
@@ -25,7 +25,7 @@ const DOME151_RINGS: [(f64, usize, f64); 10] = [
     (75.0, 24, 0.0),
 ];
 
-/// Rings of the UBO2003 81-direction set (spec §9, from the literature).
+/// Rings of the UBO2003 81-direction set (docs/formats.md §9, from the literature).
 const UBO81_RINGS: [(f64, usize, f64); 6] = [
     (0.0, 1, 0.0),
     (15.0, 6, 0.0),
@@ -55,7 +55,7 @@ impl Sampling {
         Sampling::new(name, directions)
     }
 
-    /// The 151 directions of the Bonn dome 1 (UBO2014), in the order of spec §10.
+    /// The 151 directions of the Bonn dome 1 (UBO2014), in the order of docs/formats.md §10.
     pub fn ubo_dome151() -> Self {
         Self::from_rings("dome151", &DOME151_RINGS)
     }
@@ -151,7 +151,7 @@ mod tests {
     fn dome_matches_spec_table() {
         let dome = Sampling::ubo_dome151();
         assert_eq!(dome.len(), 151);
-        // Ring starts of spec §10.
+        // Ring starts of docs/formats.md §10.
         for (first, theta) in [(0, 0.0), (1, 11.0), (7, 23.5), (19, 30.0), (43, 45.0), (127, 75.0)]
         {
             assert!((dome.direction(first).degrees()[0] - theta).abs() < 1e-9);

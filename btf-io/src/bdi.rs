@@ -1,4 +1,4 @@
-//! BDI, the uncompressed "fully measured" Bonn format (spec §7): f16 ABRDFs in chunks of
+//! BDI, the uncompressed "fully measured" Bonn format (docs/formats.md §7): f16 ABRDFs in chunks of
 //! `nS` scan lines, channel fastest, then light, then view.
 //!
 //! Reading streams chunk by chunk and reads only the ABRDFs of the requested crop (one
@@ -43,7 +43,7 @@ pub(crate) struct BdiHeader {
     chunk_payload: Vec<u64>,
 }
 
-/// Parses the BDI fields after the common header (spec §7) and walks the chunk length
+/// Parses the BDI fields after the common header (docs/formats.md §7) and walks the chunk length
 /// prefixes, checking that every chunk holds the ABRDFs it must and that nothing follows
 /// the last chunk.
 pub(crate) fn read_header<R: Read + Seek>(

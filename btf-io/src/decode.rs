@@ -70,7 +70,7 @@ pub(crate) fn apply_color_model(btf: &mut Btf, model: &ColorModel) {
     }
 }
 
-/// `v ← exp(v) − ε` (FMF dynamic-range reduction, spec §6.3).
+/// `v ← exp(v) − ε` (FMF dynamic-range reduction, docs/formats.md §6.3).
 pub(crate) fn restore_range(btf: &mut Btf) {
     per_part(btf.data_mut(), |part| {
         for v in part {
@@ -79,7 +79,7 @@ pub(crate) fn restore_range(btf: &mut Btf) {
     });
 }
 
-/// Divides every value by the `z` of its light direction (spec §6.4). Lights at or below
+/// Divides every value by the `z` of its light direction (docs/formats.md §6.4). Lights at or below
 /// the horizon (`z ≤ 0`) are left undivided, with a warning.
 pub(crate) fn divide_by_cosine(btf: &mut Btf, path: &Path) {
     let nl = btf.lights().len();

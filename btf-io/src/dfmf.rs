@@ -1,4 +1,4 @@
-//! DFMF, the decorrelated full matrix factorisation of UBO2014 (spec §4): per channel of a
+//! DFMF, the decorrelated full matrix factorisation of UBO2014 (docs/formats.md §4): per channel of a
 //! colour model, `d_c = U_c · SxV_cᵀ` with `U_c` indexed by direction pair and `SxV_c` by
 //! texel.
 //!
@@ -52,7 +52,7 @@ pub(crate) struct DfmfHeader {
     pub(crate) channels: Vec<ChannelPlanes>,
 }
 
-/// Parses the DFMF body header (spec §4) after the common header and locates every plane;
+/// Parses the DFMF body header (docs/formats.md §4) after the common header and locates every plane;
 /// the file must end right after the last plane.
 pub(crate) fn read_header<R: Read + Seek>(
     input: &mut Input<R>,

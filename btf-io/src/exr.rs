@@ -7,7 +7,7 @@
 //! into it, so EXR files always carry linear values. Any other channel set (RGB, spectral
 //! bands) is written under its own channel names.
 //!
-//! Orientation: EXR row 0 is the top row, and so is stored row 0 of a BTF (spec §11); no
+//! Orientation: EXR row 0 is the top row, and so is stored row 0 of a BTF (docs/formats.md §11); no
 //! flip happens in either direction.
 //!
 //! ABRDF images: a `nL × nV` grid, **one row per view, one column per light**: pixel

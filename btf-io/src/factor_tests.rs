@@ -187,7 +187,7 @@ fn fmf_factors_are_per_channel_rows_of_the_one_matrix() {
         }
     }
     // With the dynamic-range-reduction field set (patched into the file: it sits 29 bytes
-    // before the planes, spec §5.1) the same factors decode with colour model 12.
+    // before the planes, docs/formats.md §5.1) the same factors decode with colour model 12.
     let mut bytes = std::fs::read(&path).unwrap();
     let planes_bytes = 2 * (4 + 3 * 28 * 4 + 12 * 4);
     let at = bytes.len() - planes_bytes - 17 - 8 - 4;
@@ -272,7 +272,7 @@ fn bad_requests_name_the_file() {
     assert!(err.to_string().contains("m.btf"), "{err}");
 }
 
-/// A DFMF in the transposed orientation (spec §4: `U` holds texels, `SxV` direction
+/// A DFMF in the transposed orientation (docs/formats.md §4: `U` holds texels, `SxV` direction
 /// pairs) gives the same factors, in the standard orientation.
 #[test]
 fn transposed_files_give_standard_factors() {

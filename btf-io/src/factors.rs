@@ -14,7 +14,7 @@ use crate::{ChannelFactors, DfmfFactors, Error, Result};
 
 /// Reads the factors of a DFMF (or FMF) file without forming their product: the header,
 /// and per channel the singular values, `U_c` (direction pairs × K) and `SxV_c`
-/// (texels × K) as f32, in the standard orientation whatever the file stores (spec §4).
+/// (texels × K) as f32, in the standard orientation whatever the file stores (docs/formats.md §4).
 /// What a linear model of the channel needs, at `O((n + m)·K)` memory instead of `n·m`.
 ///
 /// [`ReadOptions`] apply as in [`read`]: a crop keeps only its rows of `SxV_c` (the result
@@ -25,7 +25,7 @@ use crate::{ChannelFactors, DfmfFactors, Error, Result};
 /// (`metadata.cosine` is the file's flag, `color_model` how the product becomes RGB).
 /// Allocations are checked against `options.limits` first.
 ///
-/// FMF (spec §5) stores one matrix for all channels; channel `c` is returned as the rows
+/// FMF (docs/formats.md §5) stores one matrix for all channels; channel `c` is returned as the rows
 /// `c, c + nC, …` of its `U` (standard orientation) with the shared `SxV` and singular
 /// values, so the product is the stored FMF value of that channel: linear RGB when the file
 /// has no dynamic-range reduction (`color_model` [`ColorModel::Rgb`]), `ln(value + ε)`

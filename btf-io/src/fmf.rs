@@ -1,4 +1,4 @@
-//! FMF, the full matrix factorisation (spec §5): one matrix for all channels, row
+//! FMF, the full matrix factorisation (docs/formats.md §5): one matrix for all channels, row
 //! `(v·nL + l)·nC + c` of `U` (channel fastest), optionally log dynamic-range reduction.
 //!
 //! Reading decodes a crop with one GEMM per channel on strided views of `U`. The writer
@@ -43,7 +43,7 @@ impl FmfHeader {
     }
 }
 
-/// Parses the FMF body header (spec §5.1) after the common header and locates the planes.
+/// Parses the FMF body header (docs/formats.md §5.1) after the common header and locates the planes.
 pub(crate) fn read_header<R: Read + Seek>(
     input: &mut Input<R>,
     common: CommonHeader,

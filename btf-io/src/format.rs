@@ -1,7 +1,7 @@
 //! The file-level API over the Bonn binary formats: [`Format`], [`detect`], [`inspect`],
 //! [`read`] and [`write`], dispatching to the format modules.
 //!
-//! Reading decodes to linear RGB in the order of btflib (spec §6.4): matrix product →
+//! Reading decodes to linear RGB in the order of btflib (docs/formats.md §6.4): matrix product →
 //! colour model → dynamic-range restoration → division by `cos θ_l` if the file's cosine
 //! flag is set (the steps are in `decode.rs`); the returned BTF's `metadata.cosine` is then
 //! false. `ReadOptions::raw` stops after the product (DFMF model 11 then comes out as
@@ -25,11 +25,11 @@ use crate::{Btf, Error, Limits, Metadata, NoProgress, Progress, Result, Sampling
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum Format {
-    /// Bonn bidirectional image file (`!BDIF06R2!`), f16 ABRDFs, spec §7.
+    /// Bonn bidirectional image file (`!BDIF06R2!`), f16 ABRDFs, docs/formats.md §7.
     Bdi,
-    /// Decorrelated full matrix factorisation (`!DFMF08FCR`), UBO2014, spec §4.
+    /// Decorrelated full matrix factorisation (`!DFMF08FCR`), UBO2014, docs/formats.md §4.
     Dfmf,
-    /// Full matrix factorisation (`!FMF12FCER`, `!FMF06FCR`, `!FMF06FC`), spec §5.
+    /// Full matrix factorisation (`!FMF12FCER`, `!FMF06FCR`, `!FMF06FC`), docs/formats.md §5.
     Fmf,
     /// Per-view factorisation (`!PVF06FC[R]`); recognised, not implemented.
     Pvf,
@@ -69,7 +69,7 @@ impl std::fmt::Display for Format {
     }
 }
 
-/// The name btflib gives a DFMF colour model number (spec §6.2), `"unknown"` otherwise.
+/// The name btflib gives a DFMF colour model number (docs/formats.md §6.2), `"unknown"` otherwise.
 pub fn color_model_name(number: i32) -> &'static str {
     match number {
         0 => "RGB",
@@ -149,7 +149,7 @@ pub struct FileInfo {
     pub components: Option<Vec<usize>>,
     /// Scalar size of the planes or values in bytes, per channel (2 = f16).
     pub scalar_bytes: Option<Vec<u8>>,
-    /// DFMF colour model number (spec §6.2).
+    /// DFMF colour model number (docs/formats.md §6.2).
     pub color_model: Option<i32>,
     /// FMF: values are `exp(v) − ε` after the product (dynamic-range reduction).
     pub log_range: bool,
@@ -248,7 +248,7 @@ fn info(path: &Path, len: u64, parsed: &Parsed) -> FileInfo {
     info
 }
 
-/// The format of a file, from its signature (spec §1, longest prefix).
+/// The format of a file, from its signature (docs/formats.md §1, longest prefix).
 ///
 /// # Errors
 /// [`Error::Io`] if it cannot be read, [`Error::Invalid`] for an unknown signature.

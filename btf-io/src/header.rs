@@ -1,4 +1,4 @@
-//! The parts every Bonn binary file shares (spec §1–§2): the signature, the meta-data block,
+//! The parts every Bonn binary file shares (docs/formats.md §1–§2): the signature, the meta-data block,
 //! the bidirectional sampling block, the texture size and the rotation block; plus the
 //! bounds-checked little-endian reader all the format modules parse with.
 //!
@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use crate::{Direction, Error, Limits, Metadata, Result, Sampling};
 
-/// The signatures of spec §1, each naming one on-disk layout.
+/// The signatures of docs/formats.md §1, each naming one on-disk layout.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Signature {
     /// `!DFMF08FCR`: DFMF with rotation block (UBO2014).
@@ -72,7 +72,7 @@ impl Signature {
         !matches!(self, Signature::Dfmf08Fc | Signature::Fmf06Fc | Signature::Pvf06Fc)
     }
 
-    /// The longest known signature that is a prefix of `start` (spec §1: `!FMF06FCR`
+    /// The longest known signature that is a prefix of `start` (docs/formats.md §1: `!FMF06FCR`
     /// wins over `!FMF06FC`).
     pub fn identify(start: &[u8]) -> Option<Signature> {
         Self::ALL
@@ -228,7 +228,7 @@ impl<'a> Block<'a> {
     }
 }
 
-/// The common header of spec §2 (everything up to and excluding the rotation block).
+/// The common header of docs/formats.md §2 (everything up to and excluding the rotation block).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CommonHeader {
     /// The file's signature.
@@ -239,7 +239,7 @@ pub struct CommonHeader {
     pub metadata: Metadata,
     /// Channel names (`R`,`G`,`B` for meta versions ≤ 3).
     pub channels: Vec<String>,
-    /// Light directions (the first view's list, spec §2.2).
+    /// Light directions (the first view's list, docs/formats.md §2.2).
     pub lights: Sampling,
     /// View directions.
     pub views: Sampling,
@@ -274,7 +274,7 @@ fn fixed_string(bytes: &[u8]) -> String {
     String::from_utf8_lossy(&bytes[..end]).into_owned()
 }
 
-/// Reads the meta-data block (spec §2.1) and checks that its fields fill exactly its
+/// Reads the meta-data block (docs/formats.md §2.1) and checks that its fields fill exactly its
 /// declared size. Returns (version, metadata, channel names).
 pub(crate) fn read_meta<R: Read + Seek>(
     input: &mut Input<R>,
@@ -414,7 +414,7 @@ fn read_angle_pair<R: Read + Seek>(input: &mut Input<R>, what: &str) -> Result<D
     Ok(Direction::from_spherical(f64::from(theta), f64::from(phi)))
 }
 
-/// Reads the bidirectional sampling block (spec §2.2). Every view must record the same
+/// Reads the bidirectional sampling block (docs/formats.md §2.2). Every view must record the same
 /// number of lights; only the first view's list is used (a differing later list is logged).
 pub(crate) fn read_sampling<R: Read + Seek>(
     input: &mut Input<R>,
@@ -479,7 +479,7 @@ pub(crate) fn read_sampling<R: Read + Seek>(
             let raw = input.bytes(u64::from(nl) * 8, "the light directions", limits)?;
             if raw != first_raw && !warned {
                 log::warn!(
-                    "{}: view {v}'s light list differs from view 0's; only view 0's is used (spec §2.2)",
+                    "{}: view {v}'s light list differs from view 0's; only view 0's is used (docs/formats.md §2.2)",
                     input.path().display()
                 );
                 warned = true;
@@ -489,7 +489,7 @@ pub(crate) fn read_sampling<R: Read + Seek>(
     Ok((sampling_named(lights, "file lights"), sampling_named(views, "file views")))
 }
 
-/// Reads `u32 W, u32 H` (spec §2.3); zero sizes are invalid.
+/// Reads `u32 W, u32 H` (docs/formats.md §2.3); zero sizes are invalid.
 pub(crate) fn read_size<R: Read + Seek>(input: &mut Input<R>) -> Result<(usize, usize)> {
     let at = input.pos();
     let w = input.u32("the texture width")?;
@@ -500,7 +500,7 @@ pub(crate) fn read_size<R: Read + Seek>(input: &mut Input<R>) -> Result<(usize, 
     Ok((w as usize, h as usize))
 }
 
-/// Reads the rotation block (spec §2.4) and skips its matrices; returns `nRot`.
+/// Reads the rotation block (docs/formats.md §2.4) and skips its matrices; returns `nRot`.
 pub(crate) fn read_rotations<R: Read + Seek>(input: &mut Input<R>) -> Result<u32> {
     let at = input.pos();
     let n = input.u32("the rotation count")?;
@@ -523,7 +523,7 @@ pub(crate) fn read_rotations<R: Read + Seek>(input: &mut Input<R>) -> Result<u32
     Ok(n)
 }
 
-/// Reads the signature and the common header (spec §2) up to, not including, the
+/// Reads the signature and the common header (docs/formats.md §2) up to, not including, the
 /// rotation block or the BDI fields.
 pub(crate) fn read_common<R: Read + Seek>(
     input: &mut Input<R>,
@@ -614,7 +614,7 @@ impl<'a> HeaderOut<'a> {
     }
 
     /// Writes the signature, a version-4 meta-data block, the sampling block (the light
-    /// list repeated for every view) and `W, H` (spec §2); not the rotation block.
+    /// list repeated for every view) and `W, H` (docs/formats.md §2); not the rotation block.
     pub(crate) fn write(&self, w: &mut impl Write, signature: Signature) -> io::Result<()> {
         w.write_all(signature.bytes())?;
         let m = self.metadata;
@@ -682,7 +682,7 @@ mod tests {
         assert_eq!(truncated("abc", 79), "abc");
     }
 
-    /// Meta-data sizes of spec §2.1 for the version-4 block this module writes.
+    /// Meta-data sizes of docs/formats.md §2.1 for the version-4 block this module writes.
     #[test]
     fn written_meta_size_matches_spec_formula() {
         let meta = Metadata { xml: "<m>12 bytes<".into(), ..Metadata::default() };

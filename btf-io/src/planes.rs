@@ -1,4 +1,4 @@
-//! Factor planes shared by DFMF and FMF (spec §4, §5): locating them, decoding a crop as
+//! Factor planes shared by DFMF and FMF (docs/formats.md §4, §5): locating them, decoding a crop as
 //! one GEMM per channel on f32-converted planes, and writing truncated SVD factors.
 
 use std::io::{self, Read, Seek, Write};

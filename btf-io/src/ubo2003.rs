@@ -1,4 +1,4 @@
-//! UBO2003 and ATRIUM image archives (spec §9): a zip of one image per (light, view) pair.
+//! UBO2003 and ATRIUM image archives (docs/formats.md §9): a zip of one image per (light, view) pair.
 //!
 //! Member names (in any folder) end in `tl{θl:03} pl{φl:03} tv{θv:03} pv{φv:03}.jpg`
 //! (UBO2003, ATRIUM LDR) or `.hdr` (ATRIUM HDR, Radiance RGBE): integer degrees, one
@@ -10,7 +10,7 @@
 //!
 //! Values: Radiance images are linear floats and are kept as decoded (RGBE mantissa and
 //! exponent, so exact to the format's 8-bit mantissa). JPEG images are 8-bit; **the source
-//! does not say whether they are gamma-encoded** (spec §9), so the default decodes `v/255`
+//! does not say whether they are gamma-encoded** (docs/formats.md §9), so the default decodes `v/255`
 //! (values kept as captured, no assumption added), and [`Ubo2003Options::srgb`] applies the
 //! sRGB inverse transfer function instead, for archives known to be sRGB-encoded.
 //!

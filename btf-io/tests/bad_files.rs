@@ -26,7 +26,7 @@ fn samplings() -> (Sampling, Sampling) {
     (Sampling::regular_hemisphere(1, 3), Sampling::regular_hemisphere(1, 3))
 }
 
-/// Byte offsets of the small valid files below, from the layout of spec §2 and §4
+/// Byte offsets of the small valid files below, from the layout of docs/formats.md §2 and §4
 /// (meta block v4 without XML and with names R, G, B: 291 bytes).
 mod at {
     pub const META_SIZE: usize = 10;

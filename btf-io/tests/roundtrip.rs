@@ -1,5 +1,5 @@
 //! Write → read round trips of every Bonn format, crop-on-read, component truncation, the
-//! header fields, and the byte layout of spec §15.
+//! header fields, and the byte layout of docs/formats.md §15.
 
 mod common;
 
@@ -92,7 +92,7 @@ fn bdi_crop_on_read_equals_crop_after_read() {
     assert!(matches!(err, btf_io::Error::Argument(_)), "{err}");
 }
 
-/// Offsets of a BDI written by this crate, from spec §7.
+/// Offsets of a BDI written by this crate, from docs/formats.md §7.
 fn bdi_layout(bytes: &[u8], w: usize, h: usize) -> (usize, usize) {
     let meta = u32::from_le_bytes(bytes[10..14].try_into().unwrap()) as usize;
     let s = 10 + meta;
@@ -421,7 +421,7 @@ fn dfmf_spectral_channels_use_model_0_and_f32_when_f16_overflows() {
     }
 }
 
-/// The worked example of spec §15: every offset and the file length.
+/// The worked example of docs/formats.md §15: every offset and the file length.
 #[test]
 fn dfmf_layout_matches_spec_worked_example() {
     let dome6 = Sampling::regular_hemisphere(1, 5);
@@ -476,7 +476,7 @@ fn dfmf_layout_matches_spec_worked_example() {
     }
 }
 
-/// A DFMF written in the transposed orientation (spec §4: `U` holds texels) decodes to the
+/// A DFMF written in the transposed orientation (docs/formats.md §4: `U` holds texels) decodes to the
 /// same values as the standard one.
 #[test]
 fn dfmf_transposed_orientation_reads_the_same() {

@@ -15,7 +15,7 @@
 //! Threads: faer runs on rayon's global pool (`Par::rayon(0)`), so calls compose with
 //! callers' own `par_iter`. With `openblas`, Debian's pthreads OpenBLAS starts its own
 //! threads per GEMM: keep one level of parallelism (big GEMMs from one thread, or
-//! `OPENBLAS_NUM_THREADS=1` inside rayon loops; see linalg-measurements.md §4).
+//! `OPENBLAS_NUM_THREADS=1` inside rayon loops).
 //!
 //! ```
 //! use ndarray::array;

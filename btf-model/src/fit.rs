@@ -211,7 +211,7 @@ pub enum Fitter {
 impl Default for Fitter {
     /// The randomized SVD with its defaults (3 power iterations, oversampling 20): on a
     /// BTF-like spectrum at 4096×1764 → 200 it came within 0.5 % of the optimal projection
-    /// error with less than half of EM-PCA's matrix products (ARCHITECTURE.md, btf-model).
+    /// error with less than half of EM-PCA's matrix products (docs/measurements.md, "Fitters").
     fn default() -> Self {
         Fitter::RandomizedSvd(RandomizedSvdParams::default())
     }

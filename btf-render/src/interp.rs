@@ -1,4 +1,4 @@
-//! Barycentric interpolation between the sampled directions of a [`Sampling`] (spec §3).
+//! Barycentric interpolation between the sampled directions of a [`Sampling`] (docs/formats.md §3).
 //!
 //! The directions are mapped to the parabolic disk (`(x, y)/(1 + z)`, the hemisphere onto
 //! the unit disk). A ring of `n = max(10, count of the lowest ring)` virtual directions at

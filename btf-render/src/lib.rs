@@ -3,7 +3,7 @@
 //!
 //! Per pixel the local frame of the surface turns light and view into the BTF's frame
 //! (`x` = texture column, `y` = row, `z` = normal), and the BTF is interpolated between
-//! its sampled directions as the Bonn tools do (spec §3): barycentric weights in a
+//! its sampled directions as the Bonn tools do (docs/formats.md §3): barycentric weights in a
 //! Delaunay triangulation of the parabolic disk, extended by a virtual ring below the
 //! horizon whose weights are dropped ([`DirectionInterpolator`]). Light and view are
 //! interpolated independently. Texels wrap. Output: a linear RGB [`Image`]

@@ -93,7 +93,7 @@ impl<'a> BtfSampler<'a> {
 
 /// Multiplies every value by `cos θ_l` (the `z` of its light direction), turning a BTF
 /// whose cosine was divided out (what `btf_io::read` does for files with the cosine flag,
-/// spec §6.4) into this renderer's convention. Lights at or below the horizon are left as
+/// docs/formats.md §6.4) into this renderer's convention. Lights at or below the horizon are left as
 /// they are, as the division leaves them, so this is its exact inverse up to rounding.
 pub fn multiply_cosine(btf: &mut Btf) {
     let nl = btf.lights().len();
@@ -200,7 +200,7 @@ impl Pixel<'_, '_> {
 ///
 /// **Radiometric convention.** A BTF value is taken as reflected radiance per unit
 /// irradiance *onto a surface facing the light*, i.e. with the factor `cos θ_l` already
-/// inside (as in the photographs of a measurement, spec §6.4 with the cosine flag set):
+/// inside (as in the photographs of a measurement, docs/formats.md §6.4 with the cosine flag set):
 /// the renderer multiplies by the irradiance `E⊥` and never by `cos θ_l`. A Lambertian
 /// surface of albedo ρ thus has the values `ρ·cos θ_l/π` (btf-synth's database uses the
 /// same convention). `Metadata::cosine` is not consulted; a BTF whose cosine was divided

@@ -3,7 +3,7 @@
 //! World frame: right-handed, `+Z` up, every shape centred at the origin with a size of
 //! about 2. Texture coordinates `(u, v)` run along the local frame's tangent `t` (texture
 //! column, the BTF frame's `+x`) and bitangent `b = n × t` (texture row, `+y`), so
-//! `(t, b, n)` is right-handed like the BTF's `(x, y, z)` (spec §14 hint: `+x` = column,
+//! `(t, b, n)` is right-handed like the BTF's `(x, y, z)` (docs/formats.md §14: `+x` = column,
 //! `+y` = row). Seen from the front, rows therefore run *upwards* on screen.
 
 use std::f64::consts::PI;

@@ -118,7 +118,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let info = btf_io::inspect(&args.file)?;
     let mut btf = super::read_full(&args.file, &Bars::new())?;
     if info.metadata.cosine {
-        // The reader divided cos θ_l out (spec §6.4); the renderer wants it in.
+        // The reader divided cos θ_l out (docs/formats.md §6.4); the renderer wants it in.
         log::info!("{}: cosine flag set, multiplying cos θ_l back in", args.file.display());
         btf_render::multiply_cosine(&mut btf);
     }

@@ -20,7 +20,7 @@
 //! ```
 //!
 //! - `light`, `view`: `[θ, φ]` in **degrees** (θ from the surface normal, φ from +x towards
-//!   +y, spec §3); any real φ is accepted.
+//!   +y, docs/formats.md §3); any real φ is accepted.
 //! - `light_index`, `view_index` (optional): positions in the light and view samplings.
 //!   When every entry has both, [`MeasuredSet::into_btf`] orders the samplings by them;
 //!   when none has them, the directions are numbered in order of first appearance.

@@ -36,7 +36,7 @@ proptest! {
 
     /// Low rank plus noise, k inside the decaying part or at its edge: EM-PCA and the
     /// randomized SVD reach the Eckart–Young optimum of the projection error within 1 %
-    /// (the acceptance bound), with orthonormal bases.
+    /// (the bound this test asserts), with orthonormal bases.
     #[test]
     fn em_pca_and_randomized_reach_the_optimum(
         n in 20usize..64, m in 16usize..48, r in 2usize..10, cut in 0usize..4, seed in any::<u64>(),

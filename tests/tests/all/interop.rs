@@ -1,10 +1,10 @@
-//! Interop with the free `btf.hh` loader (through btf-extractor 1.7.0's `Ubo2014`, spec §12).
+//! Interop with the free `btf.hh` loader (through btf-extractor 1.7.0's `Ubo2014`, docs/formats.md §12).
 //!
-//! 1. A DFMF this project writes is decoded by btf.hh to the values the spec says btf.hh
+//! 1. A DFMF this project writes is decoded by btf.hh to the values docs/formats.md §12 says btf.hh
 //!    produces: its ε variant of the model-11 inverse, clamped to [0, 1], rows flipped, BGR
-//!    (spec §6.2, §11, §12), to a tolerance derived from f32 accumulation of the stored
+//!    (docs/formats.md §6.2, §11, §12), to a tolerance derived from f32 accumulation of the stored
 //!    factors.
-//! 2. The spec's worked example (§15), written byte by byte here from the spec (not with this
+//! 2. The worked example of docs/formats.md §15, written byte by byte here from that page (not with this
 //!    project's writer), loads in this project's reader with the expected values, and in
 //!    btf.hh too.
 //!
@@ -20,7 +20,7 @@ use btf_io::{Btf, Direction, Format, Limits, ReadOptions, Sampling, WriteOptions
 use half::f16;
 use serde_json::Value;
 
-/// YUV → RGB of the Bonn decoders (spec §6.1), as btf.hh has it.
+/// YUV → RGB of the Bonn decoders (docs/formats.md §6.1), as btf.hh has it.
 const M: [[f64; 3]; 3] = [[1.0, 0.0, 1.13983], [1.0, -0.39465, -0.5806], [1.0, 2.03211, 0.0]];
 const EPS: f64 = 1e-5;
 /// f32 unit roundoff.
@@ -78,7 +78,7 @@ fn btf_hh_read(file: &Path) -> Dump {
         .expect("run the python reader");
     assert!(
         out.status.success(),
-        "btf.hh (btf-extractor) could not load {} ({}: a signal means LoadBTF rejected it, spec §12)\nstderr:\n{}",
+        "btf.hh (btf-extractor) could not load {} ({}: a signal means LoadBTF rejected it, docs/formats.md §12)\nstderr:\n{}",
         file.display(),
         out.status,
         String::from_utf8_lossy(&out.stderr)
@@ -107,7 +107,7 @@ fn btf_hh_read(file: &Path) -> Dump {
     }
 }
 
-/// A DFMF file read from the bytes by the spec alone (§1, §2, §4), independent of btf-io.
+/// A DFMF file read from the bytes by docs/formats.md alone (§1, §2, §4), independent of btf-io.
 struct Spec {
     width: usize,
     height: usize,
@@ -161,11 +161,11 @@ fn parse_spec(bytes: &[u8]) -> Spec {
         if v == 0 {
             lights = list;
         } else {
-            assert_eq!(list, lights, "every view repeats the light list (spec §2.2)");
+            assert_eq!(list, lights, "every view repeats the light list (docs/formats.md §2.2)");
         }
     }
     let (width, height) = (c.u32() as usize, c.u32() as usize);
-    assert_eq!(c.u32(), 0, "nRot = 0 (spec §2.4)");
+    assert_eq!(c.u32(), 0, "nRot = 0 (docs/formats.md §2.4)");
     let _k_max = c.u32();
     let color_model = c.u32() as i32;
     c.take(48);
@@ -207,7 +207,7 @@ impl Spec {
     }
 }
 
-/// Model-11 inverse in f64: exact (`hh = false`, btflib, spec §6.2) or btf.hh's variant
+/// Model-11 inverse in f64: exact (`hh = false`, btflib, docs/formats.md §6.2) or btf.hh's variant
 /// (`U = d1·Y + ε`) and its clamp to [0, 1] (`hh = true`). Also returns the first-order
 /// error bound of the RGB result for errors `delta` in `d` plus the f32 rounding of the
 /// evaluation (a few ulps of the largest YUV term, through the matrix).
@@ -307,7 +307,7 @@ fn our_dfmf_decodes_in_btf_hh_as_the_spec_says() {
     for v in 0..nv {
         for l in 0..nl {
             for row in 0..h {
-                // btf-extractor's row r is stored row H−1−r (spec §11).
+                // btf-extractor's row r is stored row H−1−r (docs/formats.md §11).
                 let y = h - 1 - row;
                 for x in 0..w {
                     let ds: Vec<(f64, f64)> = (0..3).map(|c| spec.d(c, l, v, x, y, None)).collect();
@@ -352,7 +352,7 @@ fn our_dfmf_decodes_in_btf_hh_as_the_spec_says() {
     assert!(biased > 0, "btf.hh's ε variant is visible above the tolerance in dark texels");
 }
 
-/// The spec's §15 example: W = 8, H = 6, nL = nV = 6, model 11, f16, header v4 with a
+/// The example of docs/formats.md §15: W = 8, H = 6, nL = nV = 6, model 11, f16, header v4 with a
 /// 12-byte XML string, channel names R, G, B, components (9, 3, 2). Written byte by byte.
 fn spec_example() -> (Vec<u8>, Vec<(f32, f32)>) {
     let mut b: Vec<u8> = Vec::new();
