@@ -55,6 +55,24 @@ fn convert_to_exr_dir_and_back() {
 }
 
 #[test]
+fn abrdf_reads_an_exr_dir_as_it_reads_the_bonn_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, bdi) = sample(dir.path());
+    let out = dir.path().join("textures");
+    ok(&["convert", bdi.to_str().unwrap(), out.to_str().unwrap(), "--format", "exr-dir"]);
+    let abrdf = |file: &std::path::Path| -> serde_json::Value {
+        let text = ok(&["abrdf", file.to_str().unwrap(), "--texel", "2,1", "--json"]);
+        serde_json::from_str(&text).unwrap()
+    };
+    let (from_bdi, from_dir) = (abrdf(&bdi), abrdf(&out));
+    // f32 EXRs hold the BDI's f16 values exactly: the same values at the same directions.
+    assert_eq!(from_dir["values"], from_bdi["values"]);
+    for key in ["lights", "views", "light_directions", "view_directions"] {
+        assert_eq!(from_dir[key], from_bdi[key], "{key}");
+    }
+}
+
+#[test]
 fn texture_as_exr_is_the_linear_texture() {
     let dir = tempfile::tempdir().unwrap();
     let (b, bdi) = sample(dir.path());

@@ -89,7 +89,7 @@ impl ToPyErr for btf_recon::Error {
             E::Io(e) => e.to_py_err(),
             E::Model(e) => e.to_py_err(),
             E::Sampling(e) => e.to_py_err(),
-            e @ (E::Tile { .. } | E::Image { .. }) => os_error(e.to_string(), None),
+            e @ E::Tile { .. } => os_error(e.to_string(), None),
             e @ E::Cancelled => PyKeyboardInterrupt::new_err(e.to_string()),
             e @ (E::RankDeficient { .. }
             | E::PairOutOfRange { .. }

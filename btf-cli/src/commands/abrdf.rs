@@ -32,7 +32,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let (x, y) = args.texel;
     let options =
         ReadOptions { crop: Some(Crop { x, y, width: 1, height: 1 }), ..ReadOptions::default() };
-    let btf = btf_io::read(&args.file, &options)?;
+    // Every form the tool reads: a crop of one texel is all any of them decodes.
+    let btf = btf_io::read_any(&args.file, &options, &btf_io::NoProgress)?;
     let (nl, nv, nc) = (btf.lights().len(), btf.views().len(), btf.channel_count());
     let abrdfs: Vec<&[f32]> = (0..nc).map(|c| btf.abrdf(c, 0, 0)).collect();
     if args.json {
