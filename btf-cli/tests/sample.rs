@@ -107,11 +107,14 @@ fn sample_then_plot() {
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let img = image::open(&png).unwrap();
         assert_eq!((img.width(), img.height()), (1000, 600));
-        let svg = std::fs::read_to_string(png.with_extension("svg")).unwrap();
-        assert!(
-            svg.contains("cameras (") && svg.contains("θ = 60°"),
-            "labelled SVG beside the PNG"
-        );
+        // Only the file asked for: no SVG beside the PNG.
+        assert!(!png.with_extension("svg").exists());
+        let svg_path = dir.path().join(format!("{strategy}.svg"));
+        let out =
+            btf(&["plot-samples", out_file.to_str().unwrap(), "-o", svg_path.to_str().unwrap()]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let svg = std::fs::read_to_string(&svg_path).unwrap();
+        assert!(svg.contains("cameras (") && svg.contains("θ = 60°"), "a labelled SVG");
     }
     // k = 10 needs 10 pairs: a budget of 9 is refused with the numbers, exit status 1.
     let out =

@@ -14,7 +14,7 @@ use plotters::prelude::*;
 use crate::Result;
 use crate::plot::{
     Drawn, Figure, LegendEntry, PALETTE, blit, draw_colour_bar, draw_legend, enlarge, font, heat,
-    log_ticks, nice_ticks, save_png, save_svg_png, tick_label, zoom_for,
+    log_ticks, nice_ticks, save_png, save_svg, save_svg_png, tick_label, zoom_for,
 };
 
 /// Marker colours of figure 3b: lights red, cameras blue (as in the paper).
@@ -25,15 +25,17 @@ const VIEW_COLOUR: RGBColor = RGBColor(0, 114, 178);
 /// parabolic disk (the normal at the centre, the horizon on the outer circle, thin circles
 /// at θ = 30° and 60°, φ = 0° to the right and 90° up). A direction's marker area is
 /// proportional to the number of pairs that use it (a legend gives the scale); the
-/// sampling's unused directions are small grey dots. Written as SVG and PNG.
+/// sampling's unused directions are small grey dots. Written as SVG to `svg` and as PNG to
+/// `png`, each where given.
 ///
-/// `pairs` are `(light, view)` indices into `lights` and `views`. Returns the PNG's size.
+/// `pairs` are `(light, view)` indices into `lights` and `views`. Returns the figure's
+/// size in pixels (the PNG's).
 ///
 /// # Errors
 /// Drawing and writing errors; [`crate::Error::Parameter`] for an index out of range.
 pub fn plot_samples(
-    svg: &Path,
-    png: &Path,
+    svg: Option<&Path>,
+    png: Option<&Path>,
     title: &str,
     pairs: &[(usize, usize)],
     lights: &Sampling,
@@ -60,7 +62,12 @@ pub fn plot_samples(
         ],
         pairs: pairs.len(),
     };
-    save_svg_png(&fig, svg, png)?;
+    if let Some(svg) = svg {
+        save_svg(&fig, svg)?;
+    }
+    if let Some(png) = png {
+        save_png(&fig, png)?;
+    }
     Ok(fig.size())
 }
 
@@ -709,7 +716,7 @@ mod tests {
         let (svg, png) = (dir.path().join("s.svg"), dir.path().join("s.png"));
         let s = Sampling::regular_hemisphere(3, 8);
         let pairs = [(0, 0), (0, 1), (0, 2), (5, 2)];
-        plot_samples(&svg, &png, "pmap on hemi3x8", &pairs, &s, &s).unwrap();
+        plot_samples(Some(&svg), Some(&png), "pmap on hemi3x8", &pairs, &s, &s).unwrap();
         let text = svg_texts(&svg).join("\n");
         for label in
             ["lights (2 of", "cameras (3 of", "θ = 30°", "φ = 90°", "marker area ∝", "4 pairs"]
@@ -717,7 +724,7 @@ mod tests {
             assert!(text.contains(label), "{label} missing from the SVG: {text}");
         }
         assert_eq!(image::image_dimensions(&png).unwrap(), (1000, 600));
-        assert!(plot_samples(&svg, &png, "", &[(99, 0)], &s, &s).is_err());
+        assert!(plot_samples(Some(&svg), None, "", &[(99, 0)], &s, &s).is_err());
     }
 
     #[test]

@@ -65,6 +65,12 @@ fn figure_error(path: &Path, e: impl std::fmt::Display) -> Error {
 
 /// Draws `fig` once as SVG text and once as an RGB PNG, both written atomically.
 pub(crate) fn save_svg_png(fig: &impl Figure, svg: &Path, png: &Path) -> Result<()> {
+    save_svg(fig, svg)?;
+    save_png(fig, png)
+}
+
+/// Draws `fig` as SVG (text kept as text), written atomically.
+pub(crate) fn save_svg(fig: &impl Figure, svg: &Path) -> Result<()> {
     let (w, h) = fig.size();
     let mut text = String::new();
     {
@@ -73,7 +79,7 @@ pub(crate) fn save_svg_png(fig: &impl Figure, svg: &Path, png: &Path) -> Result<
         root.present().map_err(|e| figure_error(svg, e))?;
     }
     btf_core::write_atomic(svg, text.as_bytes())?;
-    save_png(fig, png)
+    Ok(())
 }
 
 /// Draws `fig` as an RGB PNG, written atomically.

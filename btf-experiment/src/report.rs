@@ -439,8 +439,8 @@ pub fn write_report(dir: &Path, report: &ExperimentReport) -> Result<()> {
                         r.kappa
                     );
                     figures::plot_samples(
-                        &figures_dir.join(format!("{stem}.svg")),
-                        &figures_dir.join(format!("{stem}.png")),
+                        Some(&figures_dir.join(format!("{stem}.svg"))),
+                        Some(&figures_dir.join(format!("{stem}.png"))),
                         &title,
                         &set.pairs,
                         s,

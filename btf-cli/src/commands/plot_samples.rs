@@ -13,12 +13,11 @@ use btf_sampling::SampleSetFile;
     Left: lights (red), right: cameras (blue); the normal at the centre, the horizon on\n\
     the outer circle, thin circles at θ = 30° and 60°; marker area is proportional to the\n\
     number of pairs that use the direction (the key below the disks gives the scale), the\n\
-    sampling's unused directions are grey dots. Both an SVG and a PNG are written: the\n\
-    output and the same name with the other extension.")]
+    sampling's unused directions are grey dots. The output's extension picks SVG or PNG.")]
 pub struct Args {
     /// A sample-set file written by `btf sample`.
     pub samples: PathBuf,
-    /// Output image (.png or .svg; the other form is written beside it).
+    /// Output image: .png (1000×600) or .svg.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Print the summary as JSON.
@@ -60,17 +59,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     super::check_extension(&args.output, "a PNG or SVG image", &["png", "svg"])?;
     let file = SampleSetFile::read(&args.samples)?;
     let (lights, views, pairs) = samplings(&file);
-    let (svg, png) = (args.output.with_extension("svg"), args.output.with_extension("png"));
+    let svg = args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+    let path = Some(args.output.as_path());
+    let (svg, png) = if svg { (path, None) } else { (None, path) };
     let title = format!(
         "{}: {} pairs, {} lights, {} cameras (κ = {:.4})",
         file.strategy, file.cost.pairs, file.cost.lights, file.cost.cameras, file.kappa
     );
-    let (w, h) = btf_experiment::plot_samples(&svg, &png, &title, &pairs, &lights, &views)?;
+    let (w, h) = btf_experiment::plot_samples(svg, png, &title, &pairs, &lights, &views)?;
     let value = serde_json::json!({
         "samples": args.samples.display().to_string(),
         "output": args.output.display().to_string(),
-        "svg": svg.display().to_string(),
-        "png": png.display().to_string(),
         "image": [w, h],
         "strategy": file.strategy,
         "pairs": file.cost.pairs,
@@ -80,13 +79,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     super::report(
         args.json,
         &format!(
-            "{}: {} pairs, {} lights, {} cameras → {} and {}\n",
+            "{}: {} pairs, {} lights, {} cameras → {}\n",
             file.strategy,
             file.cost.pairs,
             file.cost.lights,
             file.cost.cameras,
-            svg.display(),
-            png.display()
+            args.output.display()
         ),
         value,
     )

@@ -1,5 +1,7 @@
 use super::*;
-use crate::{Btf, Error, Limits, Sampling};
+use ndarray::Axis;
+
+use crate::{Btf, Error, ExrOptions, Limits, Sampling};
 
 fn sample_btf() -> Btf {
     let lights = Sampling::regular_hemisphere(1, 4);
