@@ -148,7 +148,10 @@ fn measure_reconstruct_eval() {
     }
     assert_eq!(v["guard"]["mode"], "training", "{v}");
     assert!(v["guard"]["bounds"][0][1].is_number() && v["guard"]["clamped"][0].is_number());
-    assert!(image::open(&err_png).unwrap().width() == 9);
+    // The 9×9-texel map, enlarged to at least 256 pixels, with its colour bar beside it.
+    let err_img = image::open(&err_png).unwrap();
+    let (w, h) = (err_img.width(), err_img.height());
+    assert!(h >= 256 && w > h, "{w}×{h}");
     // The raw solution is unguarded, and as the best approximation in span(U), the
     // projection bounds it from below.
     let raw: serde_json::Value = serde_json::from_str(&ok(&[
