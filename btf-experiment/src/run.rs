@@ -199,11 +199,7 @@ impl std::ops::Index<usize> for Truncated {
 
 /// The guard of reconstructions with `model`: its recorded training range, unless off.
 fn guard_of(model: &ClusterModel, on: bool) -> Guard {
-    match (on, model.info().value_range) {
-        (false, _) => Guard::Off,
-        (true, Some(range)) => Guard::Training(range),
-        (true, None) => Guard::Measured,
-    }
+    if on { Guard::for_model(model) } else { Guard::Off }
 }
 
 /// The model's three channels truncated to `k` vectors (each clamped to what it has).
