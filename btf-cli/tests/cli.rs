@@ -165,14 +165,17 @@ fn absurd_thread_counts_and_special_files_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let fifo = dir.path().join("pipe.btf");
     assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
-    for (path, kind) in
-        [(fifo.as_path(), "a FIFO"), (dir.path(), "a folder"), (Path::new("/dev/zero"), "a device")]
-    {
+    for (path, kind) in [(fifo.as_path(), "a FIFO"), (Path::new("/dev/zero"), "a device")] {
         let out = btf(&["info", path.to_str().unwrap()]);
         assert_eq!(out.status.code(), Some(1), "{}", path.display());
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(&format!("is {kind}, not a regular file")), "{err}");
     }
+    // A folder is read as an exr-dir, so one without a manifest says what it lacks.
+    let out = btf(&["info", dir.path().to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("manifest.json") && err.contains("needs a manifest.json"), "{err}");
 }
 
 /// An output that is one of the inputs is refused, whatever the path says.

@@ -107,17 +107,16 @@ fn texture_as_exr_is_the_linear_texture() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains(".png or .exr"));
 }
 
-#[test]
-fn convert_reads_a_ubo2003_archive() {
-    let dir = tempfile::tempdir().unwrap();
-    let zip_path = dir.path().join("UBO_TEST.zip");
+/// A UBO2003-style zip of 2×2 Radiance images of 4×3 texels at (0°, 0°) and (45°, 90°).
+/// The values RGBE stores exactly: red `(128 + 5·i + 7·l + 11·v)/64` at texel `i`
+/// (multiples of 1/64 in [2, 4) for the largest channel), green 1, blue 0.5.
+fn ubo_zip(dir: &Path) -> std::path::PathBuf {
+    let zip_path = dir.join("UBO_TEST.zip");
     let dirs = [(0u16, 0u16), (45, 90)];
     let mut zip = zip::ZipWriter::new(std::fs::File::create(&zip_path).unwrap());
     let opts = zip::write::SimpleFileOptions::default();
     for (vi, v) in dirs.iter().enumerate() {
         for (li, l) in dirs.iter().enumerate() {
-            // Radiance HDR values that RGBE stores exactly (multiples of 1/64 in [2, 4)
-            // for the largest channel), so the DFMF written from them is the only loss.
             let px: Vec<image::Rgb<f32>> = (0..12)
                 .map(|i| image::Rgb([(128 + i * 5 + li * 7 + vi * 11) as f32 / 64.0, 1.0, 0.5]))
                 .collect();
@@ -129,14 +128,107 @@ fn convert_reads_a_ubo2003_archive() {
         }
     }
     zip.finish().unwrap();
+    zip_path
+}
+
+#[test]
+fn convert_reads_a_ubo2003_archive() {
+    let dir = tempfile::tempdir().unwrap();
+    let zip_path = ubo_zip(dir.path());
     let out = dir.path().join("from_zip.bdi");
     let text = ok(&["convert", zip_path.to_str().unwrap(), out.to_str().unwrap()]);
     assert!(text.contains("4×3 texels") && text.contains("2×2 directions"), "{text}");
     let b = btf_io::read(&out, &ReadOptions::default()).unwrap();
-    // BDI stores f16: values in [2, 4) are multiples of 2⁻⁹ there, so 1/64 steps are exact.
+    // BDI stores f16: values in [2, 4) are multiples of 2⁻⁹ there, so 1/64 steps are exact
+    // (the DFMF written from them is the only loss).
     assert_eq!(b.value(0, 1, 2, 1, 0), (128 + 9 * 5 + 7) as f32 / 64.0);
     assert_eq!(b.value(2, 3, 0, 0, 1), 0.5);
     assert!(b.views().direction(1).angle_to(&btf_io::Direction::from_degrees(45.0, 90.0)) < 1e-6);
+}
+
+/// `info`, `texture`, `sheet` and `render` take an exr-dir and a UBO2003 zip as they take a
+/// Bonn file: the same header facts, the same texture values, and pictures written.
+#[test]
+fn every_btf_command_reads_every_form() {
+    let dir = tempfile::tempdir().unwrap();
+    let (b, bdi) = sample(dir.path());
+    let folder = dir.path().join("textures");
+    ok(&["convert", bdi.to_str().unwrap(), folder.to_str().unwrap(), "--format", "exr-dir"]);
+    let zip = ubo_zip(dir.path());
+    let info = |file: &Path| -> serde_json::Value {
+        serde_json::from_str(&ok(&["info", file.to_str().unwrap(), "--json"])).unwrap()
+    };
+    let (of_bdi, of_dir, of_zip) = (info(&bdi), info(&folder), info(&zip));
+    assert_eq!(
+        (of_dir["format"].as_str(), of_zip["format"].as_str()),
+        (Some("exr-dir"), Some("ubo2003-hdr"))
+    );
+    for key in
+        ["width", "height", "channels", "lights", "views", "light_directions", "view_directions"]
+    {
+        assert_eq!(of_dir[key], of_bdi[key], "{key}");
+    }
+    let keys = |v: &serde_json::Value| v.as_object().unwrap().keys().cloned().collect::<Vec<_>>();
+    assert_eq!(keys(&of_dir), keys(&of_bdi));
+    assert_eq!(keys(&of_zip), keys(&of_bdi));
+    assert_eq!(
+        (&of_zip["width"], &of_zip["height"], &of_zip["lights"]),
+        (&4.into(), &3.into(), &2.into())
+    );
+    assert!(ok(&["info", folder.to_str().unwrap()]).contains("format      exr-dir"));
+
+    // The texture at light 3, view 2 (chosen by index and by direction): f32 EXRs hold the
+    // BDI's f16 values exactly.
+    let [t, p] = b.lights().direction(3).degrees();
+    let light = format!("{t},{p}");
+    for args in [
+        vec!["--light-index", "3", "--view-index", "2"],
+        vec!["--light", &light, "--view-index", "2"],
+    ] {
+        let out = dir.path().join("from_dir.exr");
+        let mut cmd = vec!["texture", folder.to_str().unwrap(), "-o", out.to_str().unwrap()];
+        cmd.extend(&args);
+        ok(&cmd);
+        let img = btf_io::read_exr_image(&out, &Limits::default()).unwrap();
+        for c in 0..3 {
+            assert_eq!(img.data.index_axis(ndarray::Axis(0), c), b.texture(c, 3, 2));
+        }
+    }
+    let out = dir.path().join("from_zip.exr");
+    ok(&[
+        "texture",
+        zip.to_str().unwrap(),
+        "--light-index",
+        "1",
+        "--view-index",
+        "1",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let img = btf_io::read_exr_image(&out, &Limits::default()).unwrap();
+    // Red at texel i = (row 2, column 1) = 9 under light 1, view 1.
+    assert_eq!(img.data[[0, 2, 1]], (128 + 9 * 5 + 7 + 11) as f32 / 64.0);
+    assert_eq!((img.data[[1, 2, 1]], img.data[[2, 2, 1]]), (1.0, 0.5));
+
+    for input in [&folder, &zip] {
+        let sheet = dir.path().join("sheet.png");
+        ok(&["sheet", input.to_str().unwrap(), "-o", sheet.to_str().unwrap()]);
+        assert!(image::open(&sheet).unwrap().width() > 100);
+        let render = dir.path().join("render.png");
+        ok(&[
+            "render",
+            input.to_str().unwrap(),
+            "--light",
+            "30,0",
+            "--view",
+            "20,0",
+            "--pixels",
+            "32",
+            "-o",
+            render.to_str().unwrap(),
+        ]);
+        assert_eq!(image::open(&render).unwrap().width(), 32);
+    }
 }
 
 /// A folder output never costs the user a file: a target holding files this tool did not

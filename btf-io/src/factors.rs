@@ -65,8 +65,9 @@ pub(crate) fn factors_of<R: Read + Seek>(
     let crop = options.crop.unwrap_or(Crop::full(c.width, c.height));
     crop.check(c.width, c.height)
         .map_err(|e| Error::Argument(format!("{}: {e}", input.path().display())))?;
-    let sel = Selection::new(c, options.lights.as_deref(), options.views.as_deref())
-        .map_err(|e| Error::Argument(format!("{}: {e}", input.path().display())))?;
+    let sel =
+        Selection::new(&c.lights, &c.views, options.lights.as_deref(), options.views.as_deref())
+            .map_err(|e| Error::Argument(format!("{}: {e}", input.path().display())))?;
     let (color_model, planes) = match parsed {
         Parsed::Bdi(_) => {
             return Err(Error::Unsupported {

@@ -313,7 +313,8 @@ fn read_input<R: Read + Seek>(
     let c = parsed.common();
     let crop = options.crop.unwrap_or(Crop::full(c.width, c.height));
     crop.check(c.width, c.height)?;
-    let sel = Selection::new(c, options.lights.as_deref(), options.views.as_deref())?;
+    let sel =
+        Selection::new(&c.lights, &c.views, options.lights.as_deref(), options.views.as_deref())?;
     let mut btf = match &parsed {
         Parsed::Bdi(h) => bdi::read_data(input, h, crop, &sel, limits, progress)?,
         Parsed::Dfmf(h) => {

@@ -36,7 +36,7 @@ mod png;
 mod selection;
 mod ubo2003;
 
-pub use any::read_any;
+pub use any::{BtfSummary, Form, inspect_any, read_any};
 pub use btf_core::{
     Btf, ChannelFactors, DfmfFactors, Direction, Error, Flow, Limits, MaterialSet, MaterialSource,
     Metadata, NoProgress, Progress, Result, Sampling, TempFolder, file_fingerprint, is_input,

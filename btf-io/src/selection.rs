@@ -1,7 +1,6 @@
 //! What part of a file a read decodes: a rectangle of texels ([`Crop`]) and a subset of its
-//! (light, view) pairs (`Selection`), shared by the readers of every Bonn format.
+//! (light, view) pairs (`Selection`), shared by the readers of every form.
 
-use crate::header::CommonHeader;
 use crate::{Error, Result, Sampling};
 
 /// A rectangle of texels: columns `x..x + width`, stored rows `y..y + height` (row 0 on top).
@@ -47,12 +46,15 @@ pub(crate) struct Selection {
 }
 
 impl Selection {
+    /// The pairs `lights × views` (indices into the file's samplings `file_lights` and
+    /// `file_views`; `None` takes all, repeats are allowed) in the result's order.
     pub(crate) fn new(
-        c: &CommonHeader,
+        file_lights: &Sampling,
+        file_views: &Sampling,
         lights: Option<&[usize]>,
         views: Option<&[usize]>,
     ) -> Result<Self> {
-        let (nl, nv) = (c.lights.len(), c.views.len());
+        let (nl, nv) = (file_lights.len(), file_views.len());
         let pick = |s: &Sampling, idx: Option<&[usize]>, what: &str| -> Result<Sampling> {
             match idx {
                 None => Ok(s.clone()),
@@ -69,8 +71,8 @@ impl Selection {
                 }
             }
         };
-        let sel_lights = pick(&c.lights, lights, "light")?;
-        let sel_views = pick(&c.views, views, "view")?;
+        let sel_lights = pick(file_lights, lights, "light")?;
+        let sel_views = pick(file_views, views, "view")?;
         let identity = |idx: Option<&[usize]>, n: usize| {
             idx.is_none_or(|i| i.len() == n && i.iter().enumerate().all(|(a, &b)| a == b))
         };
@@ -83,10 +85,18 @@ impl Selection {
             Some(vs.iter().flat_map(|&v| ls.iter().map(move |&l| v * nl + l)).collect())
         };
         let (lights, views) = if pairs.is_none() {
-            (c.lights.clone(), c.views.clone())
+            (file_lights.clone(), file_views.clone())
         } else {
             (sel_lights, sel_views)
         };
         Ok(Selection { lights, views, pairs })
+    }
+
+    /// The file's pair index of each result pair `v'·nL' + l'`, in result order.
+    pub(crate) fn file_pairs(&self) -> Vec<usize> {
+        match &self.pairs {
+            Some(p) => p.clone(),
+            None => (0..self.lights.len() * self.views.len()).collect(),
+        }
     }
 }

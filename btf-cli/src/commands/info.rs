@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use btf_io::FileInfo;
+use btf_io::{BtfSummary, FileInfo};
 use serde_json::json;
 
 use super::{directions_json, emit, emit_json};
@@ -17,64 +17,85 @@ use super::{directions_json, emit, emit_json};
     light_directions and view_directions ([θ, φ] in degrees), light_sampling,\n\
     view_sampling, components (per channel; null unless factorised), scalar_bytes,\n\
     color_model (number or null), color_model_name, log_range, compression,\n\
-    stored_texels, rotations, meta_version, metadata, file_bytes.")]
+    stored_texels, rotations, meta_version, metadata, file_bytes.\n\n\
+    An exr-dir folder or a UBO2003 zip gives the same fields; those only a Bonn header\n\
+    holds (signature, components, …, metadata) are null there, and format is exr-dir,\n\
+    ubo2003-jpeg or ubo2003-hdr.")]
 pub struct Args {
-    /// The file (BDI, DFMF or FMF).
+    /// The BTF: a Bonn file (BDI, DFMF, FMF), an exr-dir folder or a UBO2003 zip.
     pub file: PathBuf,
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
 }
 
-/// The JSON form of a header (stable field names).
-pub fn info_json(info: &FileInfo) -> serde_json::Value {
+/// The JSON form of what a BTF holds (stable field names): the same keys for every form,
+/// those only a Bonn header holds null for the others.
+fn summary_json(summary: &BtfSummary) -> serde_json::Value {
+    let h: Option<&FileInfo> = summary.header.as_ref();
+    let file_bytes = match h {
+        Some(h) => Some(h.file_bytes),
+        None => std::fs::metadata(&summary.path).ok().filter(|m| m.is_file()).map(|m| m.len()),
+    };
     json!({
-        "file": info.path.display().to_string(),
-        "format": info.format.name(),
-        "signature": info.signature,
-        "width": info.width,
-        "height": info.height,
-        "channels": info.channels,
-        "lights": info.lights.len(),
-        "views": info.views.len(),
-        "light_sampling": info.lights.name(),
-        "view_sampling": info.views.name(),
-        "light_directions": directions_json(&info.lights),
-        "view_directions": directions_json(&info.views),
-        "components": info.components,
-        "scalar_bytes": info.scalar_bytes,
-        "color_model": info.color_model,
-        "color_model_name": info.color_model.map(btf_io::color_model_name),
-        "log_range": info.log_range,
-        "compression": info.compression,
-        "stored_texels": info.stored_texels,
-        "rotations": info.rotations,
-        "meta_version": info.meta_version,
-        "metadata": info.metadata,
-        "file_bytes": info.file_bytes,
+        "file": summary.path.display().to_string(),
+        "format": summary.form.name(),
+        "signature": h.and_then(|h| h.signature.clone()),
+        "width": summary.width,
+        "height": summary.height,
+        "channels": summary.channels,
+        "lights": summary.lights.len(),
+        "views": summary.views.len(),
+        "light_sampling": summary.lights.name(),
+        "view_sampling": summary.views.name(),
+        "light_directions": directions_json(&summary.lights),
+        "view_directions": directions_json(&summary.views),
+        "components": h.and_then(|h| h.components.clone()),
+        "scalar_bytes": h.and_then(|h| h.scalar_bytes.clone()),
+        "color_model": h.and_then(|h| h.color_model),
+        "color_model_name": h.and_then(|h| h.color_model).map(btf_io::color_model_name),
+        "log_range": h.is_some_and(|h| h.log_range),
+        "compression": h.and_then(|h| h.compression),
+        "stored_texels": h.map(|h| h.stored_texels),
+        "rotations": h.map(|h| h.rotations),
+        "meta_version": h.map(|h| h.meta_version),
+        "metadata": h.map(|h| &h.metadata),
+        "file_bytes": file_bytes,
     })
 }
 
-fn info_text(info: &FileInfo) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "file        {}", info.path.display());
-    let _ = writeln!(
-        s,
-        "format      {}{}",
-        info.format,
-        info.signature.as_ref().map(|g| format!(" ({g})")).unwrap_or_default()
-    );
-    let _ = writeln!(s, "texels      {} × {}", info.width, info.height);
-    let _ = writeln!(s, "channels    {}", info.channels.join(", "));
+/// The lines every form shares: file, format, texels, channels, directions.
+fn common_text(s: &mut String, summary: &BtfSummary, signature: Option<&str>) {
+    let _ = writeln!(s, "file        {}", summary.path.display());
+    let sig = signature.map(|g| format!(" ({g})")).unwrap_or_default();
+    let _ = writeln!(s, "format      {}{sig}", summary.form);
+    let _ = writeln!(s, "texels      {} × {}", summary.width, summary.height);
+    let _ = writeln!(s, "channels    {}", summary.channels.join(", "));
     let _ = writeln!(
         s,
         "directions  {} lights ({}) × {} views ({}) = {} pairs",
-        info.lights.len(),
-        info.lights.name(),
-        info.views.len(),
-        info.views.name(),
-        info.lights.len() * info.views.len()
+        summary.lights.len(),
+        summary.lights.name(),
+        summary.views.len(),
+        summary.views.name(),
+        summary.lights.len() * summary.views.len()
     );
+}
+
+fn summary_text(summary: &BtfSummary) -> String {
+    let mut s = String::new();
+    match &summary.header {
+        Some(info) => {
+            common_text(&mut s, summary, info.signature.as_deref());
+            header_text(&mut s, info);
+        }
+        None => common_text(&mut s, summary, None),
+    }
+    s
+}
+
+/// What only a Bonn header holds.
+fn header_text(s: &mut String, info: &FileInfo) {
     if let Some(k) = &info.components {
         let k: Vec<String> = k.iter().map(|k| k.to_string()).collect();
         let _ = writeln!(s, "components  {}", k.join(", "));
@@ -115,12 +136,11 @@ fn info_text(info: &FileInfo) -> String {
         let _ = writeln!(s, "  xml       {} bytes", m.xml.len());
     }
     let _ = writeln!(s, "size        {} bytes", info.file_bytes);
-    s
 }
 
 /// Runs `btf info`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     // btf-io's errors already name the file and the byte offset.
-    let info = btf_io::inspect(&args.file)?;
-    if args.json { emit_json(&info_json(&info)) } else { emit(&info_text(&info)) }
+    let summary = btf_io::inspect_any(&args.file)?;
+    if args.json { emit_json(&summary_json(&summary)) } else { emit(&summary_text(&summary)) }
 }

@@ -115,9 +115,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     {
         bail!("the exposure must be positive, got {e}");
     }
-    let info = btf_io::inspect(&args.file)?;
+    let info = btf_io::inspect_any(&args.file)?;
     let mut btf = super::read_full(&args.file, &Bars::new())?;
-    if info.metadata.cosine {
+    if info.cosine() {
         // The reader divided cos θ_l out (docs/formats.md §6.4); the renderer wants it in.
         log::info!("{}: cosine flag set, multiplying cos θ_l back in", args.file.display());
         btf_render::multiply_cosine(&mut btf);

@@ -21,7 +21,8 @@ use crate::progress::Bars;
     read at the nearest sampled directions only; the labels give the angles used.\n\
     One exposure for the whole sheet (Reinhard tone mapping, sRGB).")]
 pub struct Args {
-    /// A BTF file, or the name of a built-in material (e.g. gravel12, wall-tile03).
+    /// A BTF (Bonn file, exr-dir folder or UBO2003 zip), or the name of a built-in
+    /// material (e.g. gravel12, wall-tile03).
     pub input: String,
     /// Output image (.png).
     #[arg(short, long, value_name = "OUT")]
@@ -58,13 +59,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let bars = Bars::new();
     let path = Path::new(&args.input);
     let (btf, default_title) = if path.exists() {
-        let info = btf_io::inspect(path)?;
+        let info = btf_io::inspect_any(path)?;
         let options = ReadOptions {
             lights: Some(nearest(&info.lights, &SHEET_LIGHT_THETAS, SHEET_LIGHT_PHI)?),
             views: Some(nearest(&info.views, &SHEET_VIEW_THETAS, SHEET_VIEW_PHI)?),
             ..ReadOptions::default()
         };
-        let btf = btf_io::read_with(path, &options, &bars)
+        let btf = btf_io::read_any(path, &options, &bars)
             .with_context(|| format!("reading {}", path.display()))?;
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let title = format!("{name} {}×{}", btf.width(), btf.height());

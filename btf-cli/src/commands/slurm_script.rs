@@ -180,8 +180,8 @@ fn fit_steps(a: &fit::Args) -> anyhow::Result<(Step, Step)> {
     } else {
         let mut most = (0, 0, 0);
         for path in fit::input_files(&a.fit.from)? {
-            let info =
-                btf_io::inspect(&path).with_context(|| format!("reading {}", path.display()))?;
+            let info = btf_io::inspect_any(&path)
+                .with_context(|| format!("reading {}", path.display()))?;
             let t = (info.width * info.height, info.lights.len(), info.views.len());
             if t.0 * t.1 * t.2 > most.0 * most.1 * most.2 {
                 most = t;

@@ -22,7 +22,7 @@ use super::parse_angles;
         stored row 0 is the top row of the image."
 )]
 pub struct Args {
-    /// The file.
+    /// The BTF: a Bonn file (BDI, DFMF, FMF), an exr-dir folder or a UBO2003 zip.
     pub file: PathBuf,
     /// Light direction θ,φ in degrees; the nearest sampled light is used.
     #[arg(long, value_name = "θ,φ", value_parser = parse_angles, allow_hyphen_values = true)]
@@ -110,7 +110,7 @@ fn write_texture_png(
 
 /// Runs `btf texture`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let info = btf_io::inspect(&args.file)?;
+    let info = btf_io::inspect_any(&args.file)?;
     let light = pick(&info.lights, args.light_index, args.light, "light")?;
     let view = pick(&info.views, args.view_index, args.view, "view")?;
     let ext = args.output.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
@@ -124,7 +124,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         views: Some(vec![view]),
         ..ReadOptions::default()
     };
-    let btf = btf_io::read(&args.file, &options)?;
+    let btf = btf_io::read_any(&args.file, &options, &btf_io::NoProgress)?;
     let (l, v) = (info.lights.direction(light).degrees(), info.views.direction(view).degrees());
     let value = |exposure: Option<f64>| {
         serde_json::json!({

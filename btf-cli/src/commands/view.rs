@@ -34,7 +34,8 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let mut files = Vec::new();
     for path in std::iter::once(args.file).chain(args.file2) {
-        let info = btf_io::inspect(&path).with_context(|| format!("reading {}", path.display()))?;
+        let info =
+            btf_io::inspect_any(&path).with_context(|| format!("reading {}", path.display()))?;
         files.push(Served { path, info });
     }
     let listener = bind(args.port)?;

@@ -71,17 +71,20 @@ pub fn prepare(
     request: &Request,
     progress: &dyn Progress,
 ) -> anyhow::Result<Prepared> {
-    let info = btf_io::inspect(path)?;
+    let info = btf_io::inspect_any(path)?;
     let nc = info.channels.len();
     let pairs = info.lights.len() * info.views.len();
     let crop = request.crop.map(|[x, y, width, height]| Crop { x, y, width, height });
     let crop = crop
         .unwrap_or_else(|| default_crop(info.width, info.height, pairs * nc * 4, DEFAULT_BUDGET));
-    let own = info.format == btf_io::Format::Dfmf && matches!(info.color_model, Some(0 | 11));
+    let own = info
+        .header
+        .as_ref()
+        .is_some_and(|h| h.format == btf_io::Format::Dfmf && matches!(h.color_model, Some(0 | 11)));
     let factors = if own {
         stored_factors(path, crop, request.components)?
     } else {
-        factorised(path, crop, request.components, info.metadata.cosine, progress)?
+        factorised(path, crop, request.components, info.cosine(), progress)?
     };
     let Factors { width: w, height: h, lights, views, planes, .. } = &factors;
     let (nl, nv, nc) = (lights.len(), views.len(), planes.len());
@@ -133,7 +136,7 @@ pub fn prepare(
         "quads": quads,
         "texel_values": texel_f.len(),
         "pair_values": pair_f.len(),
-        "cosine": info.metadata.cosine,
+        "cosine": info.cosine(),
         "light_cosines": cosines,
         "light_interp": interpolator_json(lights)?,
         "view_interp": interpolator_json(views)?,

@@ -28,8 +28,8 @@ const MAX_HEAD: usize = 16 * 1024;
 pub struct Served {
     /// As given.
     pub path: PathBuf,
-    /// `btf_io::inspect` of it.
-    pub info: btf_io::FileInfo,
+    /// `btf_io::inspect_any` of it.
+    pub info: btf_io::BtfSummary,
 }
 
 /// The loading under way, for `/api/progress`.

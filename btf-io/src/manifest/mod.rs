@@ -43,6 +43,7 @@ mod tests;
 mod write;
 
 pub use product::Product;
+pub(crate) use read::read_exr_dir_selected;
 pub use read::{read_exr_dir, read_exr_dir_btf};
 pub use schema::{
     EXR_DIR_FORMAT, EXR_DIR_VERSION, ExrDirOptions, MANIFEST_FILE, Manifest, ManifestEntry,

@@ -42,6 +42,15 @@ pub struct Product {
     pub indices: Vec<(usize, usize)>,
 }
 
+/// What [`product_of`] needs of one image: its file and directions as the manifest gives them.
+struct Placed<'a> {
+    file: &'a str,
+    light: Direction,
+    view: Direction,
+    light_index: Option<usize>,
+    view_index: Option<usize>,
+}
+
 impl MeasuredSet {
     /// The light and view samplings of a full light × view product and each entry's
     /// `(light, view)` indices.
@@ -52,101 +61,19 @@ impl MeasuredSet {
     /// must occur exactly once, else [`Error::Invalid`] naming the manifest and a missing or
     /// repeated pair.
     pub fn product(&self) -> Result<Product> {
-        let bad = |what: String| Error::invalid(&self.source, 0, what);
-        let with = self
+        let placed: Vec<Placed<'_>> = self
             .entries
             .iter()
-            .filter(|e| e.light_index.is_some() && e.view_index.is_some())
-            .count();
-        let (lights, views, idx): (Vec<Direction>, Vec<Direction>, Vec<(usize, usize)>) = if with
-            == self.entries.len()
-        {
-            let idx: Vec<(usize, usize)> = self
-                .entries
-                .iter()
-                .map(|e| (e.light_index.unwrap_or(0), e.view_index.unwrap_or(0)))
-                .collect();
-            let nl = idx.iter().map(|p| p.0).max().unwrap_or(0) + 1;
-            let nv = idx.iter().map(|p| p.1).max().unwrap_or(0) + 1;
-            if nl as u128 * nv as u128 > self.entries.len() as u128 {
-                return Err(bad(format!(
-                    "not a full light × view product: indices up to light {} and view {} need {} images, the manifest lists {}",
-                    nl - 1,
-                    nv - 1,
-                    nl as u128 * nv as u128,
-                    self.entries.len()
-                )));
-            }
-            let mut lights: Vec<Option<(Direction, &str)>> = vec![None; nl];
-            let mut views: Vec<Option<(Direction, &str)>> = vec![None; nv];
-            for (e, &(l, v)) in self.entries.iter().zip(&idx) {
-                for (slot, d, kind, i) in
-                    [(&mut lights[l], e.light, "light", l), (&mut views[v], e.view, "view", v)]
-                {
-                    match slot {
-                        None => *slot = Some((d, e.file.as_str())),
-                        Some((first, file)) if first.angle_to(&d) > SAME_DIRECTION => {
-                            return Err(bad(format!(
-                                "{kind} index {i} has different directions in {file} and {} ({:.3}° apart)",
-                                e.file,
-                                first.angle_to(&d).to_degrees()
-                            )));
-                        }
-                        Some(_) => {}
-                    }
-                }
-            }
-            // nl·nv ≤ entries and every index 0..max is then checked by the pair grid below.
-            let lights =
-                lights.into_iter().map(|s| s.map(|s| s.0).unwrap_or(Direction::NORMAL)).collect();
-            let views =
-                views.into_iter().map(|s| s.map(|s| s.0).unwrap_or(Direction::NORMAL)).collect();
-            (lights, views, idx)
-        } else if with == 0
-            && self.entries.iter().all(|e| e.light_index.is_none() && e.view_index.is_none())
-        {
-            let (lights, li) = cluster(self.entries.iter().map(|e| e.light));
-            let (views, vi) = cluster(self.entries.iter().map(|e| e.view));
-            (lights, views, li.into_iter().zip(vi).collect())
-        } else {
-            return Err(bad(
-                "light_index and view_index must be given on every entry or on none".into()
-            ));
-        };
-        let (nl, nv) = (lights.len(), views.len());
-        let mut grid: Vec<Option<usize>> = vec![None; nl * nv];
-        for (k, &(l, v)) in idx.iter().enumerate() {
-            if let Some(prev) = grid[v * nl + l].replace(k) {
-                return Err(bad(format!(
-                    "not a full light × view product: (light {l}, view {v}) occurs twice ({} and {})",
-                    self.entries[prev].file, self.entries[k].file
-                )));
-            }
-        }
-        if let Some(missing) = grid.iter().position(|g| g.is_none()) {
-            let (l, v) = (missing % nl, missing / nl);
-            let (ld, vd) = (lights[l].degrees(), views[v].degrees());
-            return Err(bad(format!(
-                "not a full light × view product: {} images for {nl} lights × {nv} views; (light {l} [{:.2}°, {:.2}°], view {v} [{:.2}°, {:.2}°]) is missing",
-                self.entries.len(),
-                ld[0],
-                ld[1],
-                vd[0],
-                vd[1]
-            )));
-        }
-        let name = |given: &Option<String>, kind: &str| {
-            given.clone().unwrap_or_else(|| {
-                format!("{} {kind}", self.source.parent().unwrap_or(Path::new("")).display())
+            .map(|e| Placed {
+                file: &e.file,
+                light: e.light,
+                view: e.view,
+                light_index: e.light_index,
+                view_index: e.view_index,
             })
-        };
-        Ok(Product {
-            lights: Sampling::new(name(&self.light_sampling, "lights"), lights),
-            views: Sampling::new(name(&self.view_sampling, "views"), views),
-            indices: idx,
-        })
+            .collect();
+        product_of(&self.source, &self.light_sampling, &self.view_sampling, &placed)
     }
-
     /// Turns a full light × view product of images into a [`Btf`] (see
     /// [`MeasuredSet::product`]); the channel names are the manifest's.
     pub fn into_btf(self, limits: &Limits) -> Result<Btf> {
@@ -168,4 +95,119 @@ impl MeasuredSet {
         });
         Ok(btf)
     }
+}
+
+impl Manifest {
+    /// [`MeasuredSet::product`] from the manifest alone (no image is opened); `source` is
+    /// the manifest file, for error messages.
+    pub fn product(&self, source: &Path) -> Result<Product> {
+        let placed: Vec<Placed<'_>> = self
+            .entries
+            .iter()
+            .map(|e| Placed {
+                file: &e.file,
+                light: Direction::from_degrees(e.light[0], e.light[1]),
+                view: Direction::from_degrees(e.view[0], e.view[1]),
+                light_index: e.light_index,
+                view_index: e.view_index,
+            })
+            .collect();
+        product_of(source, &self.light_sampling, &self.view_sampling, &placed)
+    }
+}
+
+/// See [`MeasuredSet::product`].
+fn product_of(
+    source: &Path,
+    light_sampling: &Option<String>,
+    view_sampling: &Option<String>,
+    entries: &[Placed<'_>],
+) -> Result<Product> {
+    let bad = |what: String| Error::invalid(source, 0, what);
+    let with = entries.iter().filter(|e| e.light_index.is_some() && e.view_index.is_some()).count();
+    let (lights, views, idx): (Vec<Direction>, Vec<Direction>, Vec<(usize, usize)>) = if with
+        == entries.len()
+    {
+        let idx: Vec<(usize, usize)> = entries
+            .iter()
+            .map(|e| (e.light_index.unwrap_or(0), e.view_index.unwrap_or(0)))
+            .collect();
+        let nl = idx.iter().map(|p| p.0).max().unwrap_or(0) + 1;
+        let nv = idx.iter().map(|p| p.1).max().unwrap_or(0) + 1;
+        if nl as u128 * nv as u128 > entries.len() as u128 {
+            return Err(bad(format!(
+                "not a full light × view product: indices up to light {} and view {} need {} images, the manifest lists {}",
+                nl - 1,
+                nv - 1,
+                nl as u128 * nv as u128,
+                entries.len()
+            )));
+        }
+        let mut lights: Vec<Option<(Direction, &str)>> = vec![None; nl];
+        let mut views: Vec<Option<(Direction, &str)>> = vec![None; nv];
+        for (e, &(l, v)) in entries.iter().zip(&idx) {
+            for (slot, d, kind, i) in
+                [(&mut lights[l], e.light, "light", l), (&mut views[v], e.view, "view", v)]
+            {
+                match slot {
+                    None => *slot = Some((d, e.file)),
+                    Some((first, file)) if first.angle_to(&d) > SAME_DIRECTION => {
+                        return Err(bad(format!(
+                            "{kind} index {i} has different directions in {file} and {} ({:.3}° apart)",
+                            e.file,
+                            first.angle_to(&d).to_degrees()
+                        )));
+                    }
+                    Some(_) => {}
+                }
+            }
+        }
+        // nl·nv ≤ entries and every index 0..max is then checked by the pair grid below.
+        let lights =
+            lights.into_iter().map(|s| s.map(|s| s.0).unwrap_or(Direction::NORMAL)).collect();
+        let views =
+            views.into_iter().map(|s| s.map(|s| s.0).unwrap_or(Direction::NORMAL)).collect();
+        (lights, views, idx)
+    } else if with == 0 && entries.iter().all(|e| e.light_index.is_none() && e.view_index.is_none())
+    {
+        let (lights, li) = cluster(entries.iter().map(|e| e.light));
+        let (views, vi) = cluster(entries.iter().map(|e| e.view));
+        (lights, views, li.into_iter().zip(vi).collect())
+    } else {
+        return Err(bad(
+            "light_index and view_index must be given on every entry or on none".into()
+        ));
+    };
+    let (nl, nv) = (lights.len(), views.len());
+    let mut grid: Vec<Option<usize>> = vec![None; nl * nv];
+    for (k, &(l, v)) in idx.iter().enumerate() {
+        if let Some(prev) = grid[v * nl + l].replace(k) {
+            return Err(bad(format!(
+                "not a full light × view product: (light {l}, view {v}) occurs twice ({} and {})",
+                entries[prev].file, entries[k].file
+            )));
+        }
+    }
+    if let Some(missing) = grid.iter().position(|g| g.is_none()) {
+        let (l, v) = (missing % nl, missing / nl);
+        let (ld, vd) = (lights[l].degrees(), views[v].degrees());
+        return Err(bad(format!(
+            "not a full light × view product: {} images for {nl} lights × {nv} views; (light {l} [{:.2}°, {:.2}°], view {v} [{:.2}°, {:.2}°]) is missing",
+            entries.len(),
+            ld[0],
+            ld[1],
+            vd[0],
+            vd[1]
+        )));
+    }
+    let name = |given: &Option<String>, kind: &str| {
+        given.clone().unwrap_or_else(|| {
+            format!("{} {kind}", source.parent().unwrap_or(Path::new("")).display())
+        })
+    };
+    Ok(Product {
+        lights: Sampling::new(name(light_sampling, "lights"), lights),
+        views: Sampling::new(name(view_sampling, "views"), views),
+        indices: idx,
+    })
 }
