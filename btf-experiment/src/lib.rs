@@ -13,6 +13,7 @@
 
 mod figures;
 mod plot;
+mod png_text;
 mod preset;
 mod report;
 mod run;

@@ -5,7 +5,7 @@
 //! The font is DejaVu Sans, embedded with `include_bytes!` and registered with plotters'
 //! `ab_glyph` text renderer once per process, so PNGs look the same on every machine and
 //! every label may hold θ, φ, °, × and |Δ|. SVGs name the same family and carry their
-//! labels as text.
+//! labels as text; PNG text is laid out by `png_text`.
 
 use std::path::Path;
 use std::sync::OnceLock;
@@ -20,7 +20,7 @@ use crate::{Error, Result};
 pub const FONT_FAMILY: &str = "DejaVu Sans";
 
 /// DejaVu Sans (Bitstream Vera licence, beside the file in `assets/fonts/`).
-const FONT_BYTES: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+pub(crate) const FONT_BYTES: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
 /// The embedded font at `size` pixels, registered with plotters on first use.
 pub(crate) fn font(size: f64) -> FontDesc<'static> {
@@ -97,7 +97,8 @@ pub(crate) fn draw_rgb(
     let (w, h) = fig.size();
     let mut pixels = vec![255u8; w as usize * h as usize * 3];
     {
-        let root = BitMapBackend::with_buffer(&mut pixels, (w, h)).into_drawing_area();
+        let root = crate::png_text::PngBackend(BitMapBackend::with_buffer(&mut pixels, (w, h)))
+            .into_drawing_area();
         fig.draw(&root)?;
         root.present()?;
     }
@@ -265,6 +266,8 @@ where
         .y_labels(ticks.len())
         .y_label_formatter(&|v| tick_label(*v, step))
         .label_style(font(14.0))
+        // Tick marks, and the labels their length twice away from the bar.
+        .set_tick_mark_size(LabelAreaPosition::Right, 4)
         .draw()?;
     let n = 128;
     chart.draw_series((0..n).map(|i| {
