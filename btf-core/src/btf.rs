@@ -286,7 +286,7 @@ impl Btf {
     /// Row index of a (light, view) pair: `v·nL + l`.
     #[inline]
     pub fn pair_index(&self, light: usize, view: usize) -> usize {
-        view * self.lights.len() + light
+        crate::Pair::new(light, view).row(self.lights.len())
     }
 
     #[inline]

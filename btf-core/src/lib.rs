@@ -6,6 +6,7 @@
 //! ABRDF is contiguous, so a channel is a column-major `n×m` matrix that linear-model code
 //! can view without a copy.
 //!
+//! A [`Pair`] is one (light, view) pair with its row, a [`PairSet`] a validated set of them.
 //! Beside the data: [`Progress`] (how long work reports and is stopped: [`Flow::Stop`] is
 //! the one cancellation signal), [`Limits`] (every allocation sized by input is checked
 //! first), [`MaterialSource`] (materials loaded one at a time, for fits that never hold a
@@ -28,6 +29,7 @@ mod direction;
 mod error;
 mod factors;
 mod input;
+mod pair;
 mod progress;
 mod sampling;
 mod source;
@@ -40,6 +42,7 @@ pub use direction::Direction;
 pub use error::{Error, Result};
 pub use factors::{ChannelFactors, DfmfFactors};
 pub use input::{is_input, note_input, open_input, protect_inputs};
+pub use pair::{Pair, PairSet, product_rows};
 pub use progress::{Flow, NoProgress, Progress};
 pub use sampling::Sampling;
 pub use source::{MaterialSet, MaterialSource, file_fingerprint};

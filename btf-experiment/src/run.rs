@@ -148,9 +148,7 @@ fn sweep_point(
     let kappa = if set.kappa.is_finite() && chosen_for_this_basis {
         set.kappa
     } else {
-        let n_lights = models[0].lights().len();
-        let rows: Vec<usize> = set.pairs.iter().map(|&(l, v)| v * n_lights + l).collect();
-        PairRows::new(&models[0]).kappa_svd(&rows).unwrap_or(f64::INFINITY)
+        PairRows::new(&models[0]).kappa_svd(&set.rows()).unwrap_or(f64::INFINITY)
     };
     // A sweep reads only the reconstruction error: NaN stands for the projection errors,
     // which are not computed.

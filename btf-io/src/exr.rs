@@ -111,8 +111,9 @@ impl PlanarImage {
     #[track_caller]
     pub fn from_abrdf(btf: &Btf, x: usize, y: usize) -> Self {
         let (nl, nv, nc) = (btf.lights().len(), btf.views().len(), btf.channel_count());
-        let mut data =
-            Array3::from_shape_fn((nc, nv, nl), |(c, v, l)| btf.abrdf(c, x, y)[v * nl + l]);
+        let mut data = Array3::from_shape_fn((nc, nv, nl), |(c, v, l)| {
+            btf.abrdf(c, x, y)[btf.pair_index(l, v)]
+        });
         let channels = if btf.is_model11() {
             for v in 0..nv {
                 for l in 0..nl {

@@ -39,9 +39,9 @@ mod ubo2003;
 pub use any::{BtfSummary, Form, inspect_any, read_any};
 pub use btf_core::{
     Btf, ChannelFactors, DfmfFactors, Direction, Error, Flow, Limits, MaterialSet, MaterialSource,
-    Metadata, NoProgress, Progress, Result, Sampling, TempFolder, file_fingerprint, is_input,
-    is_temporary, list_files, note_input, open_input, protect_inputs, remove_temporaries,
-    write_atomic, write_atomic_with,
+    Metadata, NoProgress, Pair, PairSet, Progress, Result, Sampling, TempFolder, file_fingerprint,
+    is_input, is_temporary, list_files, note_input, open_input, product_rows, protect_inputs,
+    remove_temporaries, write_atomic, write_atomic_with,
 };
 pub use dfmf::write_dfmf_factors;
 pub use exr::{

@@ -82,7 +82,7 @@ impl Selection {
             let all_l: Vec<usize> = (0..nl).collect();
             let all_v: Vec<usize> = (0..nv).collect();
             let (ls, vs) = (lights.unwrap_or(&all_l), views.unwrap_or(&all_v));
-            Some(vs.iter().flat_map(|&v| ls.iter().map(move |&l| v * nl + l)).collect())
+            Some(crate::product_rows(ls, vs, nl))
         };
         let (lights, views) = if pairs.is_none() {
             (file_lights.clone(), file_views.clone())

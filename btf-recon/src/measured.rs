@@ -15,7 +15,7 @@ pub(crate) fn pair_rows(model: &dyn LinearModel, pairs: &[(usize, usize)]) -> Re
         if light >= nl || view >= nv {
             return Err(Error::PairOutOfRange { light, view, lights: nl, views: nv });
         }
-        let r = view * nl + light;
+        let r = btf_io::Pair::new(light, view).row(nl);
         if std::mem::replace(&mut seen[r], true) {
             return Err(Error::DuplicatePair { light, view, what: "sample set" });
         }

@@ -102,8 +102,7 @@ impl MeasurementStrategy for ParabolicMap {
             return Err(Error::Infeasible("empty light or view sampling".into()));
         }
         let nl = model.lights().len();
-        let rows: Vec<usize> =
-            views.iter().flat_map(|&v| lights.iter().map(move |&l| v * nl + l)).collect();
+        let rows = btf_core::product_rows(&lights, &views, nl);
         let pr = PairRows::new(model);
         Budget::check_pairs(rows.len(), &pr)?;
         let kappa = pr.kappa_gram(&rows)?;

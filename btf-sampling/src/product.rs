@@ -16,7 +16,7 @@
 //!
 //! Stopping rule: `steps` proposals (default 400) or `patience` rejections in a row.
 
-use btf_core::{Flow, Progress, Sampling};
+use btf_core::{Flow, Progress, Sampling, product_rows};
 use btf_model::LinearModel;
 use ndarray::Array2;
 use rand::{Rng, SeedableRng};
@@ -75,11 +75,6 @@ pub fn spread_subset(sampling: &Sampling, count: usize) -> Vec<usize> {
     }
     chosen.sort_unstable();
     chosen
-}
-
-/// The pair rows `v·nL + l` of a product.
-fn product_rows(lights: &[usize], views: &[usize], nl: usize) -> Vec<usize> {
-    views.iter().flat_map(|&v| lights.iter().map(move |&l| v * nl + l)).collect()
 }
 
 /// The light and view counts of a product budget: explicit, or a near-square split of

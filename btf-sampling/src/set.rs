@@ -3,7 +3,7 @@
 use std::collections::BTreeSet;
 use std::path::Path;
 
-use btf_core::{Direction, Sampling};
+use btf_core::{Direction, Pair, PairSet, Sampling};
 use btf_model::{LinearModel, ModelKind};
 use serde::{Deserialize, Serialize};
 
@@ -62,7 +62,7 @@ impl SampleSet {
         kappa: f64,
     ) -> Self {
         let nl = model.lights().len();
-        let pairs = rows.iter().map(|&r| (r % nl, r / nl)).collect();
+        let pairs = rows.iter().map(|&r| Pair::of_row(r, nl).into()).collect();
         Self::new(pairs, strategy, seed, kappa, nl, model.views().len())
     }
 
@@ -85,7 +85,7 @@ impl SampleSet {
 
     /// The direction-pair rows `v·nL + l` of `M`, in the order of [`SampleSet::pairs`].
     pub fn rows(&self) -> Vec<usize> {
-        self.pairs.iter().map(|&(l, v)| v * self.light_count + l).collect()
+        self.pairs.iter().map(|&p| Pair::from(p).row(self.light_count)).collect()
     }
 
     /// The rows of the model's basis that `M` (ABRDF) or `I_{p²}⊗M` (ABTF) selects:
@@ -102,19 +102,16 @@ impl SampleSet {
     /// # Errors
     /// [`Error::Parameter`] naming the first offending pair.
     pub fn validate(&self) -> Result<()> {
-        let mut seen = BTreeSet::new();
-        for (i, &(l, v)) in self.pairs.iter().enumerate() {
-            if l >= self.light_count || v >= self.view_count {
-                return Err(Error::Parameter(format!(
-                    "pair {i} = [{l}, {v}] is outside the {}×{} sampling",
-                    self.light_count, self.view_count
-                )));
-            }
-            if !seen.insert((l, v)) {
-                return Err(Error::Parameter(format!("pair {i} = [{l}, {v}] appears twice")));
-            }
-        }
-        Ok(())
+        self.pair_set().map(|_| ())
+    }
+
+    /// The pairs as a validated [`PairSet`] (see [`SampleSet::validate`]).
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] naming the first offending pair.
+    pub fn pair_set(&self) -> Result<PairSet> {
+        PairSet::new(self.pairs.iter().copied(), self.light_count, self.view_count)
+            .map_err(|e| Error::Parameter(e.to_string()))
     }
 }
 

@@ -38,7 +38,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let abrdfs: Vec<&[f32]> = (0..nc).map(|c| btf.abrdf(c, 0, 0)).collect();
     if args.json {
         let values: Vec<Vec<Vec<f32>>> = (0..nv)
-            .map(|v| (0..nl).map(|l| abrdfs.iter().map(|a| a[v * nl + l]).collect()).collect())
+            .map(|v| {
+                (0..nl).map(|l| abrdfs.iter().map(|a| a[btf.pair_index(l, v)]).collect()).collect()
+            })
             .collect();
         return emit_json(&json!({
             "file": args.file.display().to_string(),
@@ -64,7 +66,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let [tl, pl] = btf.lights().direction(l).degrees();
             let _ = write!(s, "{v:>5} {l:>5} {tv:>7.2} {pv:>7.2} {tl:>7.2} {pl:>7.2}");
             for a in &abrdfs {
-                let _ = write!(s, " {:>12.6e}", a[v * nl + l]);
+                let _ = write!(s, " {:>12.6e}", a[btf.pair_index(l, v)]);
             }
             s.push('\n');
         }

@@ -83,10 +83,10 @@ impl MeasuredSet {
         // Gather per texel (its ABRDF is contiguous) rather than scatter per image: each
         // image is then read sequentially and each ABRDF written once, in parallel.
         let n = btf.pairs();
-        let nl = btf.lights().len();
         let mut by_pair: Vec<&[f32]> = vec![&[]; n];
         for (e, &(l, v)) in self.entries.iter().zip(&idx) {
-            by_pair[v * nl + l] = e.image.as_slice().expect("images are in standard layout");
+            by_pair[btf.pair_index(l, v)] =
+                e.image.as_slice().expect("images are in standard layout");
         }
         btf.data_mut().par_chunks_mut(n).with_min_len(256).enumerate().for_each(|(ct, abrdf)| {
             for (dst, img) in abrdf.iter_mut().zip(&by_pair) {
@@ -181,7 +181,7 @@ fn product_of(
     let (nl, nv) = (lights.len(), views.len());
     let mut grid: Vec<Option<usize>> = vec![None; nl * nv];
     for (k, &(l, v)) in idx.iter().enumerate() {
-        if let Some(prev) = grid[v * nl + l].replace(k) {
+        if let Some(prev) = grid[crate::Pair::new(l, v).row(nl)].replace(k) {
             return Err(bad(format!(
                 "not a full light × view product: (light {l}, view {v}) occurs twice ({} and {})",
                 entries[prev].file, entries[k].file

@@ -84,7 +84,7 @@ pub(crate) fn read_exr_dir_selected(
     let nl = product.lights.len();
     let mut entry_of = vec![0; product.indices.len()];
     for (k, &(l, v)) in product.indices.iter().enumerate() {
-        entry_of[v * nl + l] = k;
+        entry_of[crate::Pair::new(l, v).row(nl)] = k;
     }
     let wanted: Vec<&ManifestEntry> =
         sel.file_pairs().iter().map(|&p| &manifest.entries[entry_of[p]]).collect();

@@ -40,17 +40,8 @@ pub fn write_exr_dir_with(
             &all
         }
     };
-    let mut seen = vec![false; nl * nv];
-    for &(l, v) in pairs {
-        if l >= nl || v >= nv {
-            return Err(Error::Argument(format!(
-                "pair (light {l}, view {v}) outside the BTF's {nl}×{nv} directions"
-            )));
-        }
-        if std::mem::replace(&mut seen[v * nl + l], true) {
-            return Err(Error::Argument(format!("pair (light {l}, view {v}) listed twice")));
-        }
-    }
+    crate::PairSet::new(pairs.iter().copied(), nl, nv)
+        .map_err(|e| Error::Argument(format!("{}: the pairs to write: {e}", dir.display())))?;
     if pairs.is_empty() {
         return Err(Error::Argument("an exr-dir needs at least one (light, view) pair".into()));
     }

@@ -137,7 +137,7 @@ pub(crate) fn read_ubo2003_selected(
     // a run of consecutive pairs, which is contiguous in every texel's ABRDF.
     let mut member_of = vec![0; listing.members.len()];
     for (k, m) in listing.members.iter().enumerate() {
-        member_of[view_pos[&m.view] * nl + light_pos[&m.light]] = k;
+        member_of[crate::Pair::new(light_pos[&m.light], view_pos[&m.view]).row(nl)] = k;
     }
     let order: Vec<&Member> =
         sel.file_pairs().iter().map(|&p| &listing.members[member_of[p]]).collect();
