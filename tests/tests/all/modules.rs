@@ -8,10 +8,10 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
-use super::workspace::workspace_root;
+use super::workspace::{rust_files, workspace_root};
 
 /// The crates whose `src/` is checked.
-const CRATES: &[&str] = &[
+pub(super) const CRATES: &[&str] = &[
     "btf-cli",
     "btf-color",
     "btf-core",
@@ -114,23 +114,12 @@ fn root_exports(root: &str, modules: &BTreeSet<String>) -> BTreeMap<String, Stri
 /// Top-level module name → the text of every file in it.
 fn modules_of(src: &Path) -> BTreeMap<String, String> {
     let mut modules = BTreeMap::new();
-    let mut stack = vec![src.to_path_buf()];
-    while let Some(dir) = stack.pop() {
-        for entry in std::fs::read_dir(&dir).unwrap() {
-            let path = entry.unwrap().path();
-            if path.is_dir() {
-                stack.push(path);
-                continue;
-            }
-            if path.extension().is_none_or(|e| e != "rs") {
-                continue;
-            }
-            let rel = path.strip_prefix(src).unwrap();
-            let top = rel.components().next().unwrap().as_os_str().to_string_lossy().into_owned();
-            let top = top.strip_suffix(".rs").unwrap_or(&top).to_string();
-            let text = std::fs::read_to_string(&path).unwrap();
-            modules.entry(top).or_insert_with(String::new).push_str(&text);
-        }
+    for path in rust_files(src) {
+        let rel = path.strip_prefix(src).unwrap();
+        let top = rel.components().next().unwrap().as_os_str().to_string_lossy().into_owned();
+        let top = top.strip_suffix(".rs").unwrap_or(&top).to_string();
+        let text = std::fs::read_to_string(&path).unwrap();
+        modules.entry(top).or_insert_with(String::new).push_str(&text);
     }
     modules
 }

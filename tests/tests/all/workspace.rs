@@ -2,7 +2,7 @@
 //! way, as ARCHITECTURE.md draws it, and every crate inherits the workspace settings.
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// Allowed normal dependencies between the workspace's own crates (ARCHITECTURE.md).
@@ -86,6 +86,24 @@ pub(crate) fn workspace_root() -> PathBuf {
         .parent()
         .expect("tests/ sits in the root")
         .to_path_buf()
+}
+
+/// The `.rs` files under `dir`, recursively, sorted.
+pub(crate) fn rust_files(dir: &Path) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(dir) = stack.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                files.push(path);
+            }
+        }
+    }
+    files.sort();
+    files
 }
 
 fn metadata() -> serde_json::Value {
