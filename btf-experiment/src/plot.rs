@@ -147,12 +147,22 @@ pub fn tick_label(v: f64, step: f64) -> String {
 }
 
 /// Round ticks of a logarithmic axis over `[lo, hi]` (both > 0): 1, 2 and 5 × 10ⁿ, or
-/// only the powers of ten when the range spans more than two decades.
+/// only the powers of ten when the range spans more than two decades, or every 1…9 × 10ⁿ
+/// when the range is too narrow for two of those.
 pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     if !(lo > 0.0 && hi >= lo && hi.is_finite()) {
         return vec![];
     }
     let mantissas: &[f64] = if hi / lo > 100.0 { &[1.0] } else { &[1.0, 2.0, 5.0] };
+    let ticks = log_ticks_with(lo, hi, mantissas);
+    if ticks.len() >= 2 {
+        return ticks;
+    }
+    log_ticks_with(lo, hi, &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0])
+}
+
+/// The ticks `m × 10ⁿ` in `[lo, hi]` for the given mantissas.
+fn log_ticks_with(lo: f64, hi: f64, mantissas: &[f64]) -> Vec<f64> {
     let mut ticks = Vec::new();
     let mut p = 10f64.powf(lo.log10().floor());
     while p <= hi {
@@ -315,6 +325,8 @@ mod tests {
         assert_eq!(log_ticks(30.0, 700.0), vec![50.0, 100.0, 200.0, 500.0]);
         assert_eq!(log_ticks(3.0, 5000.0), vec![10.0, 100.0, 1000.0]);
         assert!(log_ticks(0.0, 10.0).is_empty());
+        // Too narrow for two of 1, 2, 5: every integer mantissa.
+        assert_eq!(log_ticks(22.0, 85.0), vec![30.0, 40.0, 50.0, 60.0, 70.0, 80.0]);
     }
 
     #[test]
