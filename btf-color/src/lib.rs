@@ -19,9 +19,11 @@
 //! }
 //! ```
 
+mod display;
 mod models;
 mod transfer;
 
+pub use display::{auto_exposure, display8};
 pub use models::{ColorModel, ModelChannel};
 pub use transfer::{srgb_decode, srgb_encode, srgb8};
 

@@ -16,9 +16,9 @@ use crate::{Error, Result};
 
 /// Writes the contact sheet of `btf` (three linear RGB channels) as PNG, titled `title`,
 /// and returns its size in pixels. Each cell is the texture at the sampling's directions
-/// nearest to the sheet's; its labels give the inclinations actually used. Tone mapping:
-/// one exposure for the whole sheet, Reinhard `L/(1+L)` of `L = k·v` then sRGB, with `k`
-/// putting the log-average over all cells at 0.3 but at most 6. Cells are enlarged by an
+/// nearest to the sheet's; its labels give the inclinations actually used. One exposure
+/// for the whole sheet, over all its cells ([`btf_color::auto_exposure`], shown with
+/// [`btf_color::display8`] as every picture is), so cells compare. Cells are enlarged by an
 /// integer factor (nearest neighbour) to about 160 pixels.
 ///
 /// # Errors
@@ -38,18 +38,14 @@ pub fn write_contact_sheet(path: &Path, btf: &Btf, title: &str) -> Result<(u32, 
     let views: Vec<usize> =
         SHEET_VIEW_THETAS.iter().map(|&t| nearest(btf.views(), t, SHEET_VIEW_PHI)).collect();
     let (w, h) = (btf.width(), btf.height());
-    let mut log_sum = 0f64;
-    for &l in &lights {
-        for &v in &views {
-            for t in 0..w * h {
-                let lum = (0..3).map(|c| btf.value(c, t % w, t / w, l, v)).sum::<f32>() / 3.0;
-                log_sum += (f64::from(lum.max(0.0)) + 1e-4).ln();
-            }
-        }
-    }
-    let key = (log_sum / (lights.len() * views.len() * w * h) as f64).exp() as f32;
-    // Capped, so that dark materials stay dark instead of being brightened to mid-grey.
-    let k = (0.3 / key.max(1e-6)).min(6.0);
+    let rgb = |t: usize, l: usize, v: usize| -> [f32; 3] {
+        std::array::from_fn(|c| btf.value(c, t % w, t / w, l, v))
+    };
+    let exposure = btf_color::auto_exposure(
+        lights
+            .iter()
+            .flat_map(|&l| views.iter().flat_map(move |&v| (0..w * h).map(move |t| rgb(t, l, v)))),
+    );
     let zoom = (160 / w.max(h)).max(1) as u32;
     let cells = views
         .iter()
@@ -58,10 +54,8 @@ pub fn write_contact_sheet(path: &Path, btf: &Btf, title: &str) -> Result<(u32, 
                 .iter()
                 .map(|&l| {
                     let img = RgbImage::from_fn(w as u32, h as u32, |x, y| {
-                        Rgb(std::array::from_fn(|c| {
-                            let v = k * btf.value(c, x as usize, y as usize, l, v).max(0.0);
-                            btf_color::srgb8(v / (1.0 + v))
-                        }))
+                        let t = y as usize * w + x as usize;
+                        Rgb(rgb(t, l, v).map(|c| btf_color::display8(c, exposure)))
                     });
                     enlarge(&img, zoom)
                 })
@@ -149,7 +143,12 @@ mod tests {
         let (lights, views) = btf_synth::sheet::sheet_samplings();
         let mut btf =
             Btf::zeros(8, 8, Btf::rgb_names(), lights, views, &Limits::default()).unwrap();
-        btf.data_mut().fill(0.2);
+        // 0.2 everywhere but under the last (most grazing) light, 0.4: a fifth of the
+        // sheet's pixels, so its 99th percentile is 0.4 and the exposure 2.5.
+        let (n, nl) = (btf.pairs(), btf.lights().len());
+        for (i, x) in btf.data_mut().iter_mut().enumerate() {
+            *x = if (i % n) % nl == nl - 1 { 0.4 } else { 0.2 };
+        }
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.png");
         let (w, h) = write_contact_sheet(&path, &btf, "flat grey θ").unwrap();
@@ -157,9 +156,11 @@ mod tests {
         assert_eq!((w, h), (LEFT + 5 * 166, TOP + 4 * 166));
         let img = image::open(&path).unwrap().to_rgb8();
         assert_eq!(img.dimensions(), (w, h));
-        // k = 0.3/0.2 → L = 0.3 → Reinhard 0.3/1.3 → sRGB code 131, in every cell's middle.
-        let grey = btf_color::srgb8(0.3 / 1.3);
+        // One exposure for every cell: 0.2 · 2.5 = 0.5 linear in the first column, 0.4 · 2.5
+        // = 1 (white) in the last.
+        let grey = btf_color::srgb8(0.5);
         assert_eq!(img.get_pixel(LEFT + 80, TOP + 80).0, [grey; 3]);
-        assert_eq!(img.get_pixel(LEFT + 4 * 166 + 80, TOP + 3 * 166 + 80).0, [grey; 3]);
+        assert_eq!(img.get_pixel(LEFT + 80, TOP + 3 * 166 + 80).0, [grey; 3]);
+        assert_eq!(img.get_pixel(LEFT + 4 * 166 + 80, TOP + 3 * 166 + 80).0, [255; 3]);
     }
 }

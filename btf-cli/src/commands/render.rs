@@ -147,15 +147,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("rendering {}", args.file.display()))?;
     let exposure = match args.exposure {
         Some(e) => e,
-        None if png => {
-            let mut peak: Vec<f32> =
-                image.rgb.iter().map(|p| p[0].max(p[1]).max(p[2])).filter(|&v| v > 0.0).collect();
-            peak.sort_by(f32::total_cmp);
-            match peak.len() {
-                0 => 1.0,
-                n => 1.0 / f64::from(peak[(n - 1) * 99 / 100]),
-            }
-        }
+        None if png => btf_color::auto_exposure(image.rgb.iter().copied()),
         None => 1.0,
     };
     if exposure != 1.0 {

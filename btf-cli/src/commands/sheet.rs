@@ -19,7 +19,7 @@ use crate::progress::Bars;
     Columns: the light going down from the pole to 75° (from the image's right side);\n\
     rows: the camera tilting from the pole to 75° (toward the image's bottom). A file is\n\
     read at the nearest sampled directions only; the labels give the angles used.\n\
-    One exposure for the whole sheet (Reinhard tone mapping, sRGB).")]
+    One exposure for the whole sheet (the 99th percentile of its brightest channel\n    maps to 1, then sRGB), as every picture of the tool.")]
 pub struct Args {
     /// A BTF (Bonn file, exr-dir folder or UBO2003 zip), or the name of a built-in
     /// material (e.g. gravel12, wall-tile03).

@@ -86,21 +86,14 @@ fn write_texture_png(
     let exposure = match exposure {
         Some(e) if e.is_finite() && e > 0.0 => e,
         Some(e) => bail!("the exposure must be positive, got {e}"),
-        None => {
-            let mut peak: Vec<f32> = (0..h * w)
-                .map(|i| planes.iter().map(|p| p[[i / w, i % w]]).fold(0f32, f32::max))
-                .collect();
-            peak.sort_by(f32::total_cmp);
-            let p99 = f64::from(peak[(peak.len() - 1) * 99 / 100]);
-            if p99 > 0.0 { 1.0 / p99 } else { 1.0 }
-        }
+        // One channel counts as grey: its value in all three.
+        None => btf_color::auto_exposure(
+            (0..h * w)
+                .map(|i| std::array::from_fn(|c| planes[c.min(planes.len() - 1)][[i / w, i % w]])),
+        ),
     };
     let pixels: Vec<u8> = (0..h * w)
-        .flat_map(|i| {
-            planes
-                .iter()
-                .map(move |p| btf_color::srgb8((f64::from(p[[i / w, i % w]]) * exposure) as f32))
-        })
+        .flat_map(|i| planes.iter().map(move |p| btf_color::display8(p[[i / w, i % w]], exposure)))
         .collect();
     let (w32, h32) = (u32::try_from(w)?, u32::try_from(h)?);
     let color = if planes.len() == 3 { btf_io::PngColor::Rgb } else { btf_io::PngColor::Gray };

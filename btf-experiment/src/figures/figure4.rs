@@ -134,18 +134,11 @@ impl Figure4 {
     pub fn finish(mut self) -> Result<()> {
         self.panels.sort_by_key(|p| p.0);
         let (truth_img, truth_texture) = self.truth;
-        // One exposure for the whole row, from the truth: its 99th-percentile luminance → 0.85.
-        let mut lum: Vec<f32> = truth_img
-            .rgb
-            .iter()
-            .map(|[r, g, b]| 0.2126 * r + 0.7152 * g + 0.0722 * b)
-            .filter(|v| *v > 0.0)
-            .collect();
-        lum.sort_by(f32::total_cmp);
-        let gain = 0.85 / lum.get(lum.len() * 99 / 100).copied().unwrap_or(1.0).max(1e-6);
+        // One exposure for the whole row, the truth's (btf_color::auto_exposure).
+        let exposure = btf_color::auto_exposure(truth_img.rgb.iter().copied());
         let tone = |img: &btf_render::Image| {
             RgbImage::from_fn(img.width as u32, img.height as u32, |x, y| {
-                Rgb(img.pixel(x as usize, y as usize).map(|v| btf_color::srgb8(v * gain)))
+                Rgb(img.pixel(x as usize, y as usize).map(|v| btf_color::display8(v, exposure)))
             })
         };
         let mut columns = vec![("truth".to_string(), tone(&truth_img), truth_texture)];
@@ -271,18 +264,16 @@ impl Figure for DifferenceFigure<'_> {
     }
 }
 
-/// The texture of `btf` at one (light, view) pair, exposed so its 99th percentile is 0.85,
-/// sRGB-encoded.
+/// The texture of `btf` at one (light, view) pair at its own default exposure
+/// ([`btf_color::auto_exposure`]).
 fn texture_image(btf: &Btf, light: usize, view: usize) -> RgbImage {
     let (w, h) = (btf.width(), btf.height());
-    let mut values: Vec<f32> =
-        (0..w * h).map(|i| btf.value(1, i % w, i / w, light, view)).filter(|v| *v > 0.0).collect();
-    values.sort_by(f32::total_cmp);
-    let gain = 0.85 / values.get(values.len() * 99 / 100).copied().unwrap_or(1.0).max(1e-6);
+    let rgb = |x: usize, y: usize| -> [f32; 3] {
+        std::array::from_fn(|c| btf.value(c, x, y, light, view))
+    };
+    let exposure = btf_color::auto_exposure((0..w * h).map(|i| rgb(i % w, i / w)));
     RgbImage::from_fn(w as u32, h as u32, |x, y| {
-        Rgb(std::array::from_fn(|c| {
-            btf_color::srgb8(btf.value(c, x as usize, y as usize, light, view) * gain)
-        }))
+        Rgb(rgb(x as usize, y as usize).map(|v| btf_color::display8(v, exposure)))
     })
 }
 
