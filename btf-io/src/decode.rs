@@ -10,8 +10,8 @@ use crate::Btf;
 /// Runs `f` on about equal parts of `data` on fresh scoped threads, one per rayon thread.
 ///
 /// Not on the rayon pool: after a faer GEMM its workers run libm's `exp` about 15–100×
-/// slower (measured on this machine's AVX-512 Xeon: 70 M `exp` in 30 s instead of 0.4 s;
-/// plain arithmetic is unaffected), consistent with upper vector-register state left dirty
+/// slower on an AVX-512 machine (docs/measurements.md, "Decoding threads"; plain
+/// arithmetic is unaffected), consistent with upper vector-register state left dirty
 /// by the AVX-512 kernels, which penalises the SSE code in libm. New threads start clean.
 /// Below [`PARALLEL_MIN_VALUES`] the work runs on the calling thread: a thread costs more
 /// than the values take.

@@ -311,8 +311,8 @@ fn householder_q<T: Real>(a: ArrayView2<'_, T>) -> Array2<T> {
 
 /// [`orthonormalize`] tries [`cholesky_qr`] first on matrices at least this many times
 /// taller than wide: there its two Gram products and two triangular solves run at GEMM
-/// speed, 3–5× faster than Householder QR (`examples/rsvd_steps.rs`: 59049×220 in
-/// 0.84 s by Householder in f64); on squarer matrices the Householder cost is small.
+/// speed, 3–5× faster than Householder QR (docs/measurements.md, "Linear algebra
+/// kernels"); on squarer matrices the Householder cost is small.
 const CHOLESKY_QR_MIN_ASPECT: usize = 8;
 
 /// CholeskyQR2 (Fukaya, Nakatsukasa, Yanagisawa & Yamamoto 2014) in f64: `G = YᵀY`,

@@ -26,9 +26,8 @@ pub fn matmul<T: Real>(a: ArrayView2<'_, T>, b: ArrayView2<'_, T>) -> Array2<T> 
 /// writes faster: column-major below [`TALL_ROW_MAJOR_FROM`] rows, row-major (standard
 /// layout) from there. Every function of this crate takes either.
 ///
-/// Measured on 2 cores (`examples/rsvd_steps.rs`, m×1764 · 1764×220): column-major
-/// 0.040 s against 0.054 s at m = 8192, even at 20000, row-major 0.23 s against 0.34 s
-/// at m = 59049.
+/// The threshold comes from `examples/rsvd_steps.rs` (docs/measurements.md, "Linear
+/// algebra kernels").
 ///
 /// # Panics
 /// If `a.ncols() != b.nrows()`.

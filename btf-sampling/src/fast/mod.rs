@@ -54,10 +54,8 @@ use side::{Side, TRACKED};
 /// Columns of accepted-but-not-rediagonalised updates kept before a rebase, at most; the
 /// limit is `k/5` below that. A rebase is an `O(k³)` eigendecomposition (1 s at
 /// k = 2048), while a step's evaluations grow with the pending rank `R` (`k·R²`
-/// products): measured per step over 300 steps from a random start
-/// (`examples/alg1_scale.rs`, 2 cores, 56 accepted), k = 2048: 26.6 ms at 192 columns,
-/// 25.5 ms at 288, 27.5 ms at 384, 41 ms at 480; k = 512 (600 steps): 4.2 ms at 36,
-/// 3.0 ms at 72, 2.8 ms at 108, 3.0 ms at 144.
+/// products); the step time is flat up to about this limit and rises after it
+/// (`examples/alg1_scale.rs`, docs/measurements.md, "Algorithm 1").
 pub const MAX_PENDING_RANK: usize = 288;
 
 /// The fast tracker (see the module docs).
