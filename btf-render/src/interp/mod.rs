@@ -4,7 +4,7 @@
 //! the unit disk). A ring of `n = max(10, count of the lowest ring)` virtual directions at
 //! parabolic radius `1/cos(180°/n)` is added; that regular `n`-gon circumscribes the unit
 //! circle, so every direction of the upper hemisphere lies inside the triangulated hull.
-//! The points are triangulated with Bowyer–Watson (Delaunay). A query direction gets the
+//! The points are triangulated by Delaunay (spade). A query direction gets the
 //! barycentric coordinates of its parabolic point in the triangle containing it.
 //!
 //! **Virtual vertices.** Their weights are dropped and the remaining weights renormalised
@@ -20,7 +20,7 @@ mod delaunay;
 use btf_core::{Direction, Sampling};
 
 use crate::{Error, Result};
-use delaunay::{NONE, bowyer_watson, neighbours, orient};
+use delaunay::{NONE, delaunay, neighbours, orient};
 
 /// Inclinations within this many radians of the lowest one count as the lowest ring
 /// (sampling angles read from files carry float rounding; rings are degrees apart).
@@ -107,7 +107,7 @@ impl DirectionInterpolator {
             let phi = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
             points.push([virtual_radius * phi.cos(), virtual_radius * phi.sin()]);
         }
-        let triangles = bowyer_watson(&points).map_err(|(i, j)| Error::Sampling {
+        let triangles = delaunay(&points).map_err(|(i, j)| Error::Sampling {
             name: sampling.name().to_string(),
             what: format!("directions {i} and {j} coincide"),
         })?;
