@@ -12,6 +12,7 @@
 #![allow(clippy::collapsible_if)]
 
 mod commands;
+mod hints;
 mod progress;
 mod values;
 mod view;
@@ -183,6 +184,9 @@ fn main() -> ExitCode {
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", error_chain(&e));
+            if let Some(hint) = hints::for_error(&e) {
+                eprintln!("hint: {hint}");
+            }
             ExitCode::from(RUNTIME_FAILURE)
         }
     }

@@ -224,3 +224,31 @@ fn help_texts_have_examples() {
         );
     }
 }
+
+/// A model file where a BTF is expected, or a BTF where a model file is, gets a hint
+/// naming the command that reads it.
+#[test]
+fn the_wrong_kind_of_file_gets_a_hint() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, bdi) = sample(dir.path());
+    // A safetensors file: its header length, then its JSON header.
+    let header = br#"{"__metadata__":{"format":"x"}}"#;
+    let mut bytes = (header.len() as u64).to_le_bytes().to_vec();
+    bytes.extend_from_slice(header);
+    let model = dir.path().join("model.safetensors");
+    std::fs::write(&model, bytes).unwrap();
+    for (args, hint) in [
+        (vec!["info", model.to_str().unwrap()], "is a model file, not a BTF; `btf model-info`"),
+        (vec!["model-info", bdi.to_str().unwrap()], "is a BTF, not a model file; `btf info`"),
+    ] {
+        let out = btf(&args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("hint: ") && err.contains(hint), "{err}");
+    }
+    // A broken BTF is not called a model file.
+    let broken = dir.path().join("broken.btf");
+    std::fs::write(&broken, b"not a BTF at all").unwrap();
+    let out = btf(&["info", broken.to_str().unwrap()]);
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("hint:"));
+}
