@@ -150,11 +150,8 @@ pub(crate) fn read_header<R: Read + Seek>(
 }
 
 /// Decodes the crop's ABRDFs into a [`Btf`] (channel values as stored; the cosine flag is
-/// applied by the caller).
-///
-/// One function although long: a straight-line decode (storage index per texel, then one
-/// read per run of stored texels or per selected pair) whose steps share the output, the
-/// buffer and the store closure.
+/// applied by the caller): the storage index of every texel, then one read per run of
+/// stored texels.
 pub(crate) fn read_data<R: Read + Seek>(
     input: &mut Input<R>,
     header: &BdiHeader,
@@ -175,53 +172,12 @@ pub(crate) fn read_data<R: Read + Seek>(
     btf.metadata = c.metadata.clone();
     let (nc, n) = (c.channels.len(), btf.pairs());
     let crop_texels = crop.width * crop.height;
-
-    // Storage index of every crop texel (None: missing in a sparse file).
-    let storage: Vec<Option<usize>> = match &header.mask {
-        None => (0..crop_texels)
-            .map(|t| Some((crop.y + t / crop.width) * c.width + crop.x + t % crop.width))
-            .collect(),
-        Some(mask) => {
-            let mut out = vec![None; crop_texels];
-            let mut count = 0usize;
-            let end = (crop.y + crop.height - 1) * c.width + crop.x + crop.width;
-            for (logical, &m) in mask[..end].iter().enumerate() {
-                if m == 0 {
-                    continue;
-                }
-                let (x, y) = (logical % c.width, logical / c.width);
-                if (crop.x..crop.x + crop.width).contains(&x) && y >= crop.y {
-                    out[(y - crop.y) * crop.width + x - crop.x] = Some(count);
-                }
-                count += 1;
-            }
-            let missing = out.iter().filter(|s| s.is_none()).count();
-            if missing > 0 {
-                log::info!(
-                    "{}: {missing} texels of the crop are not stored (mask 0); they read as zeros",
-                    input.path().display()
-                );
-            }
-            out
-        }
-    };
-
-    let abrdf_bytes = header.abrdf_len * 2;
-    let value_bytes = 2 * nc; // one pair, all channels
+    let storage = storage_indices(header, crop, input.path());
     // Few pairs of many: read each pair's values alone (a texture costs one small read per
     // texel); otherwise whole ABRDFs.
-    let per_pair = sel.pairs.as_ref().filter(|p| p.len() * 4 < header.abrdf_len / nc);
+    let per_pair = sel.pairs.as_deref().filter(|p| p.len() * 4 < header.abrdf_len / nc);
+    let mut out = Decoded { btf, path: input_path(header), crop_texels, n };
     let mut buf: Vec<u8> = Vec::new();
-    let store = |btf: &mut Btf, texel: usize, q: usize, values: &[u8], at: u64| -> Result<()> {
-        for (ch, h) in values.chunks_exact(2).enumerate() {
-            let v = f16::from_le_bytes([h[0], h[1]]).to_f32();
-            if !v.is_finite() {
-                return Err(input_invalid(input_path(header), at + 2 * ch as u64, v));
-            }
-            btf.data_mut()[(ch * crop_texels + texel) * n + q] = v;
-        }
-        Ok(())
-    };
     progress.begin("reading BDI", crop.height as u64);
     let mut t = 0;
     while t < crop_texels {
@@ -232,57 +188,159 @@ pub(crate) fn read_data<R: Read + Seek>(
             }
             continue;
         };
-        // A run: consecutive storage indices in one chunk, within one crop row.
-        let chunk = s0 / header.per_chunk;
-        let mut len = 1;
-        while len < RUN_MAX
-            && t + len < crop_texels
-            && (t + len) % crop.width != 0
-            && storage[t + len] == Some(s0 + len)
-            && (s0 + len) / header.per_chunk == chunk
-        {
-            len += 1;
-        }
-        let offset = header.chunk_payload[chunk] + ((s0 % header.per_chunk) * abrdf_bytes) as u64;
-        let what = format!("chunk {chunk}");
-        if let Some(pairs) = per_pair {
-            buf.resize(value_bytes, 0);
-            for j in 0..len {
-                for (q, &pair) in pairs.iter().enumerate() {
-                    let at = offset + (j * abrdf_bytes + pair * value_bytes) as u64;
-                    input.seek(at)?;
-                    input.read_exact(&mut buf, &what)?;
-                    store(&mut btf, t + j, q, &buf, at)?;
-                }
-            }
-        } else {
-            input.seek(offset)?;
-            buf.resize(len * abrdf_bytes, 0);
-            input.read_exact(&mut buf, &what)?;
-            for (j, abrdf) in buf.chunks_exact(abrdf_bytes).enumerate() {
-                let at = offset + (j * abrdf_bytes) as u64;
-                match &sel.pairs {
-                    None => {
-                        for (q, values) in abrdf.chunks_exact(value_bytes).enumerate() {
-                            store(&mut btf, t + j, q, values, at + (q * value_bytes) as u64)?;
-                        }
-                    }
-                    Some(pairs) => {
-                        for (q, &pair) in pairs.iter().enumerate() {
-                            let values = &abrdf[pair * value_bytes..(pair + 1) * value_bytes];
-                            store(&mut btf, t + j, q, values, at + (pair * value_bytes) as u64)?;
-                        }
-                    }
-                }
-            }
-        }
-        t += len;
+        let run = Run { texel: t, storage: s0, len: run_len(&storage, t, crop.width, header) };
+        read_run(input, header, sel, per_pair, &mut out, &mut buf, &run)?;
+        t += run.len;
         if t % crop.width == 0 {
             let _ = progress.advance(1);
         }
     }
     progress.finish();
-    Ok(btf)
+    Ok(out.btf)
+}
+
+/// Storage index of every crop texel (None: missing in a sparse file).
+fn storage_indices(header: &BdiHeader, crop: Crop, path: &Path) -> Vec<Option<usize>> {
+    let c = &header.common;
+    let crop_texels = crop.width * crop.height;
+    let Some(mask) = &header.mask else {
+        return (0..crop_texels)
+            .map(|t| Some((crop.y + t / crop.width) * c.width + crop.x + t % crop.width))
+            .collect();
+    };
+    let mut out = vec![None; crop_texels];
+    let mut count = 0usize;
+    let end = (crop.y + crop.height - 1) * c.width + crop.x + crop.width;
+    for (logical, &m) in mask[..end].iter().enumerate() {
+        if m == 0 {
+            continue;
+        }
+        let (x, y) = (logical % c.width, logical / c.width);
+        if (crop.x..crop.x + crop.width).contains(&x) && y >= crop.y {
+            out[(y - crop.y) * crop.width + x - crop.x] = Some(count);
+        }
+        count += 1;
+    }
+    let missing = out.iter().filter(|s| s.is_none()).count();
+    if missing > 0 {
+        log::info!(
+            "{}: {missing} texels of the crop are not stored (mask 0); they read as zeros",
+            path.display()
+        );
+    }
+    out
+}
+
+/// The length of the run starting at crop texel `t` (storage index `storage[t]`):
+/// consecutive storage indices in one chunk, within one crop row, at most [`RUN_MAX`].
+fn run_len(storage: &[Option<usize>], t: usize, width: usize, header: &BdiHeader) -> usize {
+    let s0 = storage[t].expect("a run starts at a stored texel");
+    let chunk = s0 / header.per_chunk;
+    let mut len = 1;
+    while len < RUN_MAX
+        && t + len < storage.len()
+        && !(t + len).is_multiple_of(width)
+        && storage[t + len] == Some(s0 + len)
+        && (s0 + len) / header.per_chunk == chunk
+    {
+        len += 1;
+    }
+    len
+}
+
+/// A run of crop texels stored one after another in one chunk.
+struct Run {
+    /// The first crop texel.
+    texel: usize,
+    /// Its storage index.
+    storage: usize,
+    len: usize,
+}
+
+impl Run {
+    fn chunk(&self, header: &BdiHeader) -> usize {
+        self.storage / header.per_chunk
+    }
+
+    /// The file offset of the run's first ABRDF.
+    fn offset(&self, header: &BdiHeader) -> u64 {
+        header.chunk_payload[self.chunk(header)]
+            + ((self.storage % header.per_chunk) * header.abrdf_len * 2) as u64
+    }
+}
+
+/// The BTF being decoded, with what storing a value needs.
+struct Decoded<'a> {
+    btf: Btf,
+    /// The file, for errors.
+    path: &'a Path,
+    crop_texels: usize,
+    /// Pairs per texel of the result.
+    n: usize,
+}
+
+impl Decoded<'_> {
+    /// Stores the f16 channel values of one pair (`values`, read at file offset `at`) as
+    /// pair `q` of crop texel `texel`.
+    fn store(&mut self, texel: usize, q: usize, values: &[u8], at: u64) -> Result<()> {
+        for (ch, h) in values.chunks_exact(2).enumerate() {
+            let v = f16::from_le_bytes([h[0], h[1]]).to_f32();
+            if !v.is_finite() {
+                return Err(input_invalid(self.path, at + 2 * ch as u64, v));
+            }
+            self.btf.data_mut()[(ch * self.crop_texels + texel) * self.n + q] = v;
+        }
+        Ok(())
+    }
+}
+
+/// Reads a run: with `per_pair`, its selected pairs one pair at a time; otherwise its whole
+/// ABRDFs in one read, storing the selected pairs (`sel.pairs`; `None`: all).
+fn read_run<R: Read + Seek>(
+    input: &mut Input<R>,
+    header: &BdiHeader,
+    sel: &Selection,
+    per_pair: Option<&[usize]>,
+    out: &mut Decoded,
+    buf: &mut Vec<u8>,
+    run: &Run,
+) -> Result<()> {
+    let abrdf_bytes = header.abrdf_len * 2;
+    let value_bytes = 2 * header.common.channels.len(); // one pair, all channels
+    let (offset, what) = (run.offset(header), format!("chunk {}", run.chunk(header)));
+    if let Some(pairs) = per_pair {
+        buf.resize(value_bytes, 0);
+        for j in 0..run.len {
+            for (q, &pair) in pairs.iter().enumerate() {
+                let at = offset + (j * abrdf_bytes + pair * value_bytes) as u64;
+                input.seek(at)?;
+                input.read_exact(buf, &what)?;
+                out.store(run.texel + j, q, buf, at)?;
+            }
+        }
+        return Ok(());
+    }
+    input.seek(offset)?;
+    buf.resize(run.len * abrdf_bytes, 0);
+    input.read_exact(buf, &what)?;
+    for (j, abrdf) in buf.chunks_exact(abrdf_bytes).enumerate() {
+        let at = offset + (j * abrdf_bytes) as u64;
+        let texel = run.texel + j;
+        match &sel.pairs {
+            None => {
+                for (q, values) in abrdf.chunks_exact(value_bytes).enumerate() {
+                    out.store(texel, q, values, at + (q * value_bytes) as u64)?;
+                }
+            }
+            Some(pairs) => {
+                for (q, &pair) in pairs.iter().enumerate() {
+                    let values = &abrdf[pair * value_bytes..(pair + 1) * value_bytes];
+                    out.store(texel, q, values, at + (pair * value_bytes) as u64)?;
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn input_path(header: &BdiHeader) -> &Path {
