@@ -6,7 +6,7 @@
 use super::{Member, srgb, to_linear, vary};
 use crate::Result;
 use crate::maps::{MaterialMaps, Surface};
-use crate::noise::{fbm, lerp3, ridged, smoothstep, unit_k, worley};
+use crate::noise::{Cell, fbm, lerp3, ridged, smoothstep, unit_k, worley};
 use crate::photo::{PhotoName, PhotoTile, photo};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,21 +45,146 @@ pub(crate) fn build(m: &mut Member) -> Result<MaterialMaps> {
         Masonry => return masonry(m),
         _ => {}
     }
-    let amp = match kind {
-        Slate => m.range(1.5, 2.5),
-        Marble => m.range(0.4, 0.9),
-        Basalt => m.range(2.0, 3.5),
-        _ => m.range(2.5, 4.5),
-    };
-    let feature = m.range(14.0, 32.0);
-    let gain = m.range(0.45, 0.6);
-    let grain = if kind == Granite { m.range(1.2, 2.8) } else { m.range(0.8, 2.2) };
-    let gloss = match kind {
-        Marble => m.range(0.12, 0.2),
-        _ => m.range(0.35, 0.6),
-    };
-    let warm = m.range(0.0, 1.0);
-    let minerals: Vec<Mineral> = match kind {
+    let stone = Rock::new(m, kind);
+    m.maps(move |x, y| stone.point(x, y))
+}
+
+/// A fractal-relief stone of minerals (every kind but the photographic ones).
+struct Rock {
+    kind: Kind,
+    /// Relief amplitude, fbm feature size and gain.
+    amp: f32,
+    feature: f32,
+    gain: f32,
+    gloss: f32,
+    minerals: Vec<Mineral>,
+    /// The minerals' weights, summed.
+    total: f32,
+    /// Marble's vein colour.
+    vein: [f32; 3],
+    seed: u64,
+    period: f32,
+    grain_cells: usize,
+    pore_cells: usize,
+    /// Slate's terrace height.
+    layers: f32,
+}
+
+impl Rock {
+    /// Draws the parameters of `kind` (in the order the member's generator has always
+    /// drawn them: the material depends on it).
+    fn new(m: &mut Member, kind: Kind) -> Self {
+        use Kind::*;
+        let amp = match kind {
+            Slate => m.range(1.5, 2.5),
+            Marble => m.range(0.4, 0.9),
+            Basalt => m.range(2.0, 3.5),
+            _ => m.range(2.5, 4.5),
+        };
+        let feature = m.range(14.0, 32.0);
+        let gain = m.range(0.45, 0.6);
+        let grain = if kind == Granite { m.range(1.2, 2.8) } else { m.range(0.8, 2.2) };
+        let gloss = match kind {
+            Marble => m.range(0.12, 0.2),
+            _ => m.range(0.35, 0.6),
+        };
+        let warm = m.range(0.0, 1.0);
+        let minerals = minerals(kind, warm, gloss);
+        let total: f32 = minerals.iter().map(|m| m.2).sum();
+        let vein = srgb(60, 75, 70);
+        let (seed, period) = (m.sub(8), m.period);
+        let grain_cells = m.cells(grain, 1, 4);
+        let pore_cells = m.rcells(3.0, 6.0, 1, 4);
+        let layers = m.range(1.5, 3.0);
+        Self {
+            kind,
+            amp,
+            feature,
+            gain,
+            gloss,
+            minerals,
+            total,
+            vein,
+            seed,
+            period,
+            grain_cells,
+            pore_cells,
+            layers,
+        }
+    }
+
+    /// Height and surface at `(x, y)`.
+    fn point(&self, x: f32, y: f32) -> (f32, Surface) {
+        let (kind, seed, period) = (self.kind, self.seed, self.period);
+        let (z, cracks) = self.relief(x, y);
+        let w = self.cell(seed ^ 4, x, y, self.grain_cells, 1.0);
+        let mut pick = unit_k(w.id, 1) * self.total;
+        let mut mineral = self.minerals[0];
+        for mm in &self.minerals {
+            if pick < mm.2 {
+                mineral = *mm;
+                break;
+            }
+            pick -= mm.2;
+        }
+        let mut albedo = vary(mineral.0, 0.9 + 0.2 * unit_k(w.id, 2), mineral.0, 0.0);
+        if kind == Kind::Marble {
+            let v = (0.15 * x + 0.05 * y + 5.0 * fbm(seed ^ 5, x, y, period, 24.0, 5, 0.55))
+                .sin()
+                .abs();
+            let veins = 1.0 - smoothstep(0.0, 0.12, v);
+            albedo = lerp3(albedo, self.vein, 0.8 * veins);
+        }
+        albedo = vary(albedo, 1.0 - 0.3 * smoothstep(0.75, 1.0, cracks), albedo, 0.0);
+        let r = mineral.1 * if kind == Kind::Marble { 1.0 } else { self.gloss / 0.45 };
+        (
+            z,
+            Surface {
+                albedo,
+                specular: [0.04; 3],
+                roughness: [r.min(0.9), r.min(0.9)],
+                ..Surface::default()
+            },
+        )
+    }
+
+    /// The Worley cell of `(x, y)` on a lattice of `cells` per tile.
+    fn cell(&self, seed: u64, x: f32, y: f32, cells: usize, jitter: f32) -> Cell {
+        let period = self.period;
+        worley(seed, x * cells as f32 / period, y * cells as f32 / period, cells as i64, jitter)
+    }
+
+    /// Height at `(x, y)`, and the crack field (which also darkens the albedo).
+    fn relief(&self, x: f32, y: f32) -> (f32, f32) {
+        let (kind, seed, period, amp) = (self.kind, self.seed, self.period, self.amp);
+        let mut z = amp * fbm(seed, x, y, period, self.feature, 6, self.gain);
+        let cracks = ridged(seed ^ 1, x, y, period, self.feature * 0.7, 3, 0.5);
+        z -= 0.35 * amp * smoothstep(0.75, 1.0, cracks);
+        match kind {
+            Kind::Slate => {
+                // Cleavage terraces: quantised relief with soft risers.
+                let layers = self.layers;
+                let t = z / layers * 0.5;
+                let f = t - t.floor();
+                z = layers * 2.0 * (t.floor() + smoothstep(0.7, 1.0, f))
+                    + 0.15 * fbm(seed ^ 2, x, y, period, 2.0, 2, 0.5);
+            }
+            Kind::Basalt | Kind::Limestone => {
+                let w = self.cell(seed ^ 3, x, y, self.pore_cells, 0.9);
+                let r = if kind == Kind::Basalt { 0.3 } else { 0.18 };
+                z -= (if kind == Kind::Basalt { 1.4 } else { 0.7 })
+                    * (1.0 - smoothstep(r * 0.6, r, w.f1));
+            }
+            _ => {}
+        }
+        (z, cracks)
+    }
+}
+
+/// The minerals of `kind`; `warm` shifts the base colours toward red, marble takes `gloss`.
+fn minerals(kind: Kind, warm: f32, gloss: f32) -> Vec<Mineral> {
+    use Kind::*;
+    match kind {
         Granite => vec![
             (srgb(200, 200, 196), 0.25, 0.35),
             (lerp3(srgb(210, 150, 130), srgb(220, 215, 205), warm), 0.45, 0.35),
@@ -95,75 +220,7 @@ pub(crate) fn build(m: &mut Member) -> Result<MaterialMaps> {
                 (srgb(120, 110, 95), 0.5, 0.05),
             ]
         }
-    };
-    let total: f32 = minerals.iter().map(|m| m.2).sum();
-    let vein = srgb(60, 75, 70);
-    let (seed, period) = (m.sub(8), m.period);
-    let grain_cells = m.cells(grain, 1, 4);
-    let pore_cells = m.rcells(3.0, 6.0, 1, 4);
-    let layers = m.range(1.5, 3.0);
-    m.maps(move |x, y| {
-        let mut z = amp * fbm(seed, x, y, period, feature, 6, gain);
-        let cracks = ridged(seed ^ 1, x, y, period, feature * 0.7, 3, 0.5);
-        z -= 0.35 * amp * smoothstep(0.75, 1.0, cracks);
-        match kind {
-            Slate => {
-                // Cleavage terraces: quantised relief with soft risers.
-                let t = z / layers * 0.5;
-                let f = t - t.floor();
-                z = layers * 2.0 * (t.floor() + smoothstep(0.7, 1.0, f))
-                    + 0.15 * fbm(seed ^ 2, x, y, period, 2.0, 2, 0.5);
-            }
-            Basalt | Limestone => {
-                let w = worley(
-                    seed ^ 3,
-                    x * pore_cells as f32 / period,
-                    y * pore_cells as f32 / period,
-                    pore_cells as i64,
-                    0.9,
-                );
-                let r = if kind == Basalt { 0.3 } else { 0.18 };
-                z -=
-                    (if kind == Basalt { 1.4 } else { 0.7 }) * (1.0 - smoothstep(r * 0.6, r, w.f1));
-            }
-            _ => {}
-        }
-        let w = worley(
-            seed ^ 4,
-            x * grain_cells as f32 / period,
-            y * grain_cells as f32 / period,
-            grain_cells as i64,
-            1.0,
-        );
-        let mut pick = unit_k(w.id, 1) * total;
-        let mut mineral = minerals[0];
-        for mm in &minerals {
-            if pick < mm.2 {
-                mineral = *mm;
-                break;
-            }
-            pick -= mm.2;
-        }
-        let mut albedo = vary(mineral.0, 0.9 + 0.2 * unit_k(w.id, 2), mineral.0, 0.0);
-        if kind == Marble {
-            let v = (0.15 * x + 0.05 * y + 5.0 * fbm(seed ^ 5, x, y, period, 24.0, 5, 0.55))
-                .sin()
-                .abs();
-            let veins = 1.0 - smoothstep(0.0, 0.12, v);
-            albedo = lerp3(albedo, vein, 0.8 * veins);
-        }
-        albedo = vary(albedo, 1.0 - 0.3 * smoothstep(0.75, 1.0, cracks), albedo, 0.0);
-        let r = mineral.1 * if kind == Marble { 1.0 } else { gloss / 0.45 };
-        (
-            z,
-            Surface {
-                albedo,
-                specular: [0.04; 3],
-                roughness: [r.min(0.9), r.min(0.9)],
-                ..Surface::default()
-            },
-        )
-    })
+    }
 }
 
 /// Pebbles set in mortar, from the gravel photograph at a small scale.
