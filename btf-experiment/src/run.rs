@@ -12,7 +12,7 @@ use btf_recon::{
     ChannelErrors, ChannelModels, CrossValidation, Guard, ReconParams, Solver,
     evaluate_with_projection, projection_error,
 };
-use btf_sampling::{Budget, PairRows, SampleSet, StrategyParams, strategy_by_name};
+use btf_sampling::{PairRows, SampleSet, StrategyParams};
 use btf_synth::{Class, ClassSource, MaterialSpec, SynthOptions};
 use serde::{Deserialize, Serialize};
 
@@ -357,20 +357,7 @@ pub fn run_class(
     let class_source =
         ClassSource::training(class, preset.size, sampling.clone(), sampling.clone())
             .with_seed(preset.seed);
-    // Both fits read every training material. Held in memory they are generated once; past
-    // IN_MEMORY_TRAINING_BYTES (the paper preset's 11 materials are 49 GB) each fit
-    // generates them again, one at a time (generation is deterministic: the same data).
-    let pairs = sampling.len() * sampling.len();
-    let train_bytes = class_source.len() * preset.size * preset.size * pairs * 3 * 4;
-    let in_memory = if train_bytes <= IN_MEMORY_TRAINING_BYTES {
-        Some(clock.stage(format!("{id}/synth"), || generate(&class_source, progress))?)
-    } else {
-        log::info!(
-            "{id}: training materials ({:.1} GB) generated on demand by each fit",
-            train_bytes as f64 / 1e9
-        );
-        None
-    };
+    let in_memory = training_in_memory(&class_source, &sampling, preset, &mut clock, id, progress)?;
     let train: &dyn MaterialSource = match &in_memory {
         Some(m) => m,
         None => &class_source,
@@ -392,42 +379,12 @@ pub fn run_class(
     let mut test11 = test;
     test11.encode_model11()?;
 
-    let abrdf = clock.stage(format!("{id}/fit-abrdf"), || {
-        fit(
-            train,
-            ModelKind::Abrdf,
-            preset.abrdf_components,
-            preset.abrdf_keep,
-            preset.seed,
-            progress,
-        )
-    })?;
-    let abtf = clock.stage(format!("{id}/fit-abtf"), || {
-        fit(
-            train,
-            ModelKind::Abtf { patch: preset.patch },
-            preset.abtf_components,
-            preset.abtf_keep,
-            preset.seed,
-            progress,
-        )
-    })?;
+    let (abrdf, abtf) = fit_both(train, preset, &mut clock, id, progress)?;
     drop(in_memory);
 
     // Table 1.
     let (own_projection, abrdf_projection, abtf_projection) =
-        clock.stage(format!("{id}/table1"), || -> Result<_> {
-            let own = own_projection(&test11, preset.own_rank, preset.seed)?;
-            let mut a = Vec::new();
-            for &k in &preset.abrdf_table1 {
-                a.push((k, log_y_projection(&abrdf, k, &test11, progress)?));
-            }
-            let mut b = Vec::new();
-            for &k in &preset.abtf_table1 {
-                b.push((k, log_y_projection(&abtf, k, &test11, progress)?));
-            }
-            Ok((own, a, b))
-        })?;
+        clock.stage(format!("{id}/table1"), || table1(&abrdf, &abtf, &test11, preset, progress))?;
 
     // Table 2.
     let abrdf2 = truncated(&abrdf, preset.abrdf_table2, preset.guard);
@@ -446,77 +403,32 @@ pub fn run_class(
     let abtf_proj = clock.stage(format!("{id}/projection-abtf"), || {
         projection(&abtf2, known(&abtf_projection, table2_k[1]), &test11, progress)
     })?;
-    let pmap = format!("pmap{}", preset.pmap_grid);
-    let params = StrategyParams { steps: Some(preset.alg1_steps), patience: None };
-    let mut run_model =
-        |label: &str, models: &Truncated, projection: [f64; 3]| -> Result<Vec<SamplingResult>> {
-            let log_y: &dyn LinearModel = &models[0];
-            let pmap_set = clock.stage(format!("{id}/sample-{label}-{pmap}"), || {
-                strategy_by_name(&pmap, &params)?.select(
-                    log_y,
-                    &Budget::default(),
-                    preset.seed,
-                    progress,
-                )
-            })?;
-            let budget = Budget::pairs(pmap_set.pairs.len());
-            let opt_set = clock.stage(format!("{id}/sample-{label}-alg1"), || {
-                strategy_by_name("alg1", &params)?.select(log_y, &budget, preset.seed, progress)
-            })?;
-            let mut results = Vec::new();
-            for set in [pmap_set, opt_set] {
-                let name = set.strategy.clone();
-                let rec = clock.stage(format!("{id}/reconstruct-{label}-{name}"), || {
-                    reconstruct(models, &test11, set, projection, progress)
-                })?;
-                if let Some(figure) = &mut figure {
-                    clock.stage(format!("{id}/figure-{label}-{name}"), || {
-                        figure.add(&format!("{label}-{name}"), &rec.btf, progress)
-                    })?;
-                }
-                results.push(rec.result);
-            }
-            Ok(results)
-        };
-    let abrdf_samplings = run_model("abrdf", &abrdf2, abrdf_proj)?;
-    let abtf_samplings = run_model("abtf", &abtf2, abtf_proj)?;
+    let sampler = Sampler {
+        id,
+        preset,
+        pmap: format!("pmap{}", preset.pmap_grid),
+        params: StrategyParams { steps: Some(preset.alg1_steps), patience: None },
+        test11: &test11,
+        progress,
+    };
+    let abrdf_samplings = sampler.run(&mut clock, &mut figure, "abrdf", &abrdf2, abrdf_proj)?;
+    let abtf_samplings = sampler.run(&mut clock, &mut figure, "abtf", &abtf2, abtf_proj)?;
 
-    let (mut sweep_samples, mut sweep_basis) = (Vec::new(), Vec::new());
-    if let Some(abtf) = &abtf {
-        let pmap_pairs = abtf_samplings.first().map_or(0, |r| r.pairs);
-        clock.stage(format!("{id}/sweeps"), || -> Result<()> {
-            for (label, models, full, sizes, done) in [
-                ("abrdf", &abrdf2, &abrdf, &preset.abrdf_table1, &abrdf_samplings),
-                ("abtf", &abtf2, abtf, &preset.abtf_table1, &abtf_samplings),
-            ] {
-                let log_y: &dyn LinearModel = &models[0];
-                let least = log_y.components().div_ceil(log_y.kind().texels_per_column());
-                let most = (2 * pmap_pairs).min(log_y.pairs());
-                for budget in sweep_budgets(least, most, preset.sweep_points) {
-                    let set = strategy_by_name("alg1", &params)?.select(
-                        log_y,
-                        &Budget::pairs(budget),
-                        preset.seed,
-                        progress,
-                    )?;
-                    sweep_samples.push(sweep_point(label, models, &test11, set, true, progress)?);
-                }
-                let Some(set) = done.get(1).and_then(|r| r.set.clone()) else { continue };
-                for &k in sizes.iter().filter(|&&k| k <= log_y.components()) {
-                    let point = sweep_point(
-                        label,
-                        &truncated(full, k, preset.guard),
-                        &test11,
-                        set.clone(),
-                        false,
-                        progress,
-                    )?;
-                    sweep_basis.push(point);
-                }
-            }
-            Ok(())
-        })?;
-    }
+    let (sweep_samples, sweep_basis) = match &abtf {
+        Some(abtf) => {
+            let pmap_pairs = abtf_samplings.first().map_or(0, |r| r.pairs);
+            clock.stage(format!("{id}/sweeps"), || {
+                sampler.sweeps(
+                    [
+                        ("abrdf", &abrdf2, &abrdf, &preset.abrdf_table1, &abrdf_samplings),
+                        ("abtf", &abtf2, abtf, &preset.abtf_table1, &abtf_samplings),
+                    ],
+                    pmap_pairs,
+                )
+            })?
+        }
+        None => (Vec::new(), Vec::new()),
+    };
 
     if let Some(figure) = figure {
         clock.stage(format!("{id}/figures"), || figure.finish())?;
@@ -538,6 +450,85 @@ pub fn run_class(
     })
 }
 
+/// The class's training materials, generated once and held in memory if they fit in
+/// [`IN_MEMORY_TRAINING_BYTES`]; `None`: each fit generates them again.
+fn training_in_memory(
+    class_source: &ClassSource,
+    sampling: &Sampling,
+    preset: &Preset,
+    clock: &mut Stopwatch,
+    id: &str,
+    progress: &dyn Progress,
+) -> Result<Option<MaterialSet>> {
+    // Both fits read every training material. Held in memory they are generated once; past
+    // IN_MEMORY_TRAINING_BYTES (the paper preset's 11 materials are 49 GB) each fit
+    // generates them again, one at a time (generation is deterministic: the same data).
+    let pairs = sampling.len() * sampling.len();
+    let train_bytes = class_source.len() * preset.size * preset.size * pairs * 3 * 4;
+    if train_bytes <= IN_MEMORY_TRAINING_BYTES {
+        return Ok(Some(clock.stage(format!("{id}/synth"), || generate(class_source, progress))?));
+    }
+    log::info!(
+        "{id}: training materials ({:.1} GB) generated on demand by each fit",
+        train_bytes as f64 / 1e9
+    );
+    Ok(None)
+}
+
+/// The class's ABRDF and ABTF models, fitted to `train`.
+fn fit_both(
+    train: &dyn MaterialSource,
+    preset: &Preset,
+    clock: &mut Stopwatch,
+    id: &str,
+    progress: &dyn Progress,
+) -> Result<(ClusterModel, ClusterModel)> {
+    let abrdf = clock.stage(format!("{id}/fit-abrdf"), || {
+        fit(
+            train,
+            ModelKind::Abrdf,
+            preset.abrdf_components,
+            preset.abrdf_keep,
+            preset.seed,
+            progress,
+        )
+    })?;
+    let abtf = clock.stage(format!("{id}/fit-abtf"), || {
+        fit(
+            train,
+            ModelKind::Abtf { patch: preset.patch },
+            preset.abtf_components,
+            preset.abtf_keep,
+            preset.seed,
+            progress,
+        )
+    })?;
+    Ok((abrdf, abtf))
+}
+
+/// Table 1: the log-Y projection error of the test material's own basis and of the
+/// models' bases at the listed sizes.
+type Table1 = (f64, Vec<(usize, f64)>, Vec<(usize, f64)>);
+
+fn table1(
+    abrdf: &ClusterModel,
+    abtf: &ClusterModel,
+    test11: &Btf,
+    preset: &Preset,
+    progress: &dyn Progress,
+) -> Result<Table1> {
+    let own = own_projection(test11, preset.own_rank, preset.seed)?;
+    let mut a = Vec::new();
+    for &k in &preset.abrdf_table1 {
+        a.push((k, log_y_projection(abrdf, k, test11, progress)?));
+    }
+    let mut b = Vec::new();
+    for &k in &preset.abtf_table1 {
+        b.push((k, log_y_projection(abtf, k, test11, progress)?));
+    }
+    Ok((own, a, b))
+}
+
 /// Runs every class of the preset, in order.
 pub fn run_experiment(
     preset: &Preset,
@@ -547,6 +538,8 @@ pub fn run_experiment(
     preset.classes.iter().map(|&c| run_class(c, preset, figures_dir, progress)).collect()
 }
 
+mod sampler;
+use sampler::Sampler;
 #[cfg(test)]
 mod tests {
     use super::*;
