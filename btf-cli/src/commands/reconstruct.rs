@@ -2,6 +2,7 @@
 //! [--ridge auto|λ] [--tile I --tiles N] -o OUT`: a full BTF from a lab's sparse
 //! measurement, or one band of its texel rows as a tile for `btf assemble`.
 
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -10,8 +11,8 @@ use btf_io::{Format, Limits, WriteOptions};
 use btf_model::{ClusterModel, LinearModel, ModelInfo};
 use btf_recon::{
     ChannelModels, CrossValidation, DEFAULT_BATCH_BYTES, DEFAULT_DIRECTION_TOLERANCE_DEG,
-    Measurement, ReconParams, ReconTile, Solver, choose_model, reconstruct_material_rows,
-    tile_rows,
+    Measurement, ModelChoice, ReconParams, ReconReport, ReconTile, Solver, choose_model,
+    reconstruct_material_rows, tile_rows,
 };
 use btf_sampling::SampleSetFile;
 
@@ -206,37 +207,10 @@ pub(crate) fn model_files(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
 /// Runs `btf reconstruct`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let tiled = args.tile.zip(args.tiles);
-    let format = if tiled.is_some() {
-        super::check_extension(&args.output, "a tile", &[TILE_EXTENSION])?;
-        if args.format.is_some() || args.components.is_some() {
-            bail!("--format and --components belong to `btf assemble` when reconstructing tiles");
-        }
-        None
-    } else {
-        if args.output.extension().is_some_and(|e| e == TILE_EXTENSION) {
-            bail!(
-                "{}: refused: a .tile file is written with --tile I --tiles N",
-                args.output.display()
-            );
-        }
-        Some(output_format(args.format.as_deref(), &args.output)?)
-    };
-    let files = match (&args.model, &args.models) {
-        (Some(m), _) => vec![m.clone()],
-        (None, Some(dir)) => model_files(dir)?,
-        (None, None) => bail!("--model or --models is required"),
-    };
-    let models: Vec<ClusterModel> =
-        files.iter().map(|f| super::load_model(f)).collect::<anyhow::Result<_>>()?;
+    let format = checked_format(&args, tiled.is_some())?;
+    let (files, models) = load_models(&args)?;
     let first = &models[0];
     let (lights, views) = (first.info().lights.clone(), first.info().views.clone());
-    for (m, f) in models.iter().zip(&files) {
-        if !m.info().lights.same_directions(&lights, 1e-6)
-            || !m.info().views.same_directions(&views, 1e-6)
-        {
-            bail!("{} is defined on other directions than {}", f.display(), files[0].display());
-        }
-    }
     let set = SampleSetFile::read(&args.samples)?.sample_set_on(
         &args.samples,
         &lights,
@@ -263,24 +237,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let start = Instant::now();
     let solver = solver(args.ridge, args.seed);
     let (chosen, scores) = if models.len() > 1 {
-        let mut log_y = measured.clone();
-        log_y.encode_model11()?;
-        let cands: Vec<&dyn LinearModel> = models
-            .iter()
-            .map(|m| m.channel(btf_color::ModelChannel::LogY) as &dyn LinearModel)
-            .collect();
-        let cv = match &solver {
-            Solver::RidgeCv(cv) => cv.clone(),
-            _ => CrossValidation { seed: args.seed, ..CrossValidation::default() },
-        };
-        let choice = choose_model(
-            &cands,
-            pairs,
-            log_y.channel_slice(0),
-            measured.width(),
-            measured.height(),
-            &cv,
-        )?;
+        let choice = choose(&models, pairs, &measured, &solver, args.seed)?;
         log::info!(
             "chose {} (held-out log-Y error {:.4})",
             files[choice.best].display(),
@@ -301,87 +258,207 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None => 0..measured.height(),
     };
     let bars = Bars::new();
-    let (mut btf, report) = reconstruct_material_rows(
+    let (btf, report) = reconstruct_material_rows(
         &channel_refs(&models[chosen]),
         &measured,
         rows.clone(),
         &params,
         &bars,
     )?;
-    let seconds = start.elapsed().as_secs_f64();
-    if let Some((index, count)) = tiled {
-        let run = run_description(&args, &files[chosen], pairs.len(), &params.solver)?;
-        let height = measured.height();
-        let summary = serde_json::json!({
-            "output": args.output.display().to_string(),
-            "tile": index,
-            "tiles": count,
-            "texel_rows": [rows.start, rows.end],
-            "width": btf.width(),
-            "height": height,
-            "model": files[chosen].display().to_string(),
-            "pairs": pairs.len(),
-            "seconds": seconds,
-            "guard": report.guard,
-        });
-        ReconTile::new(index, count, height, btf, report.guard, run)?
-            .write(&args.output)
-            .with_context(|| format!("writing {}", args.output.display()))?;
-        if args.json {
-            return emit_json(&summary);
+    let done = Done {
+        btf,
+        report,
+        model: &files[chosen],
+        pairs: pairs.len(),
+        seconds: start.elapsed().as_secs_f64(),
+    };
+    match tiled {
+        Some(tile) => write_tile(&args, done, tile, rows, measured.height(), &params.solver),
+        None => {
+            let format = format.expect("a format unless tiled");
+            write_material(&args, done, format, &files, scores, &bars)
         }
-        return emit(&format!(
-            "wrote tile {index} of {count} (texel rows {}..{} of {height}) to {} in {seconds:.2} s\n",
-            rows.start,
-            rows.end,
-            args.output.display()
-        ));
     }
-    let format = format.expect("a format unless tiled");
-    record_reconstruction(&mut btf, &model_name(&files[chosen]), pairs.len(), &report.guard);
+}
+
+/// Checks the output path against the mode: the output format of a whole material, `None`
+/// for a tile.
+fn checked_format(args: &Args, tiled: bool) -> anyhow::Result<Option<Format>> {
+    if tiled {
+        super::check_extension(&args.output, "a tile", &[TILE_EXTENSION])?;
+        if args.format.is_some() || args.components.is_some() {
+            bail!("--format and --components belong to `btf assemble` when reconstructing tiles");
+        }
+        return Ok(None);
+    }
+    if args.output.extension().is_some_and(|e| e == TILE_EXTENSION) {
+        bail!(
+            "{}: refused: a .tile file is written with --tile I --tiles N",
+            args.output.display()
+        );
+    }
+    Ok(Some(output_format(args.format.as_deref(), &args.output)?))
+}
+
+/// The model files of `--model` or `--models` and their models, all on the directions of
+/// the first.
+fn load_models(args: &Args) -> anyhow::Result<(Vec<PathBuf>, Vec<ClusterModel>)> {
+    let files = match (&args.model, &args.models) {
+        (Some(m), _) => vec![m.clone()],
+        (None, Some(dir)) => model_files(dir)?,
+        (None, None) => bail!("--model or --models is required"),
+    };
+    let models: Vec<ClusterModel> =
+        files.iter().map(|f| super::load_model(f)).collect::<anyhow::Result<_>>()?;
+    let (lights, views) = (&models[0].info().lights, &models[0].info().views);
+    for (m, f) in models.iter().zip(&files) {
+        if !m.info().lights.same_directions(lights, 1e-6)
+            || !m.info().views.same_directions(views, 1e-6)
+        {
+            bail!("{} is defined on other directions than {}", f.display(), files[0].display());
+        }
+    }
+    Ok((files, models))
+}
+
+/// Chooses among several models by their held-out log-Y error on the measured pairs.
+fn choose(
+    models: &[ClusterModel],
+    pairs: &[(usize, usize)],
+    measured: &Measurement,
+    solver: &Solver,
+    seed: u64,
+) -> anyhow::Result<ModelChoice> {
+    let mut log_y = measured.clone();
+    log_y.encode_model11()?;
+    let cands: Vec<&dyn LinearModel> = models
+        .iter()
+        .map(|m| m.channel(btf_color::ModelChannel::LogY) as &dyn LinearModel)
+        .collect();
+    let cv = match solver {
+        Solver::RidgeCv(cv) => cv.clone(),
+        _ => CrossValidation { seed, ..CrossValidation::default() },
+    };
+    Ok(choose_model(
+        &cands,
+        pairs,
+        log_y.channel_slice(0),
+        measured.width(),
+        measured.height(),
+        &cv,
+    )?)
+}
+
+/// A finished reconstruction, as writing and summarising it need it.
+struct Done<'a> {
+    btf: btf_io::Btf,
+    report: ReconReport,
+    /// The chosen model's file.
+    model: &'a Path,
+    pairs: usize,
+    seconds: f64,
+}
+
+/// Writes the reconstructed rows (of a material `height` texels high) as tile `index` of
+/// `count` and summarises it.
+fn write_tile(
+    args: &Args,
+    done: Done,
+    (index, count): (usize, usize),
+    rows: Range<usize>,
+    height: usize,
+    solver: &Solver,
+) -> anyhow::Result<()> {
+    let Done { btf, report, model, pairs, seconds } = done;
+    let run = run_description(args, model, pairs, solver)?;
+    let summary = serde_json::json!({
+        "output": args.output.display().to_string(),
+        "tile": index,
+        "tiles": count,
+        "texel_rows": [rows.start, rows.end],
+        "width": btf.width(),
+        "height": height,
+        "model": model.display().to_string(),
+        "pairs": pairs,
+        "seconds": seconds,
+        "guard": report.guard,
+    });
+    ReconTile::new(index, count, height, btf, report.guard, run)?
+        .write(&args.output)
+        .with_context(|| format!("writing {}", args.output.display()))?;
+    if args.json {
+        return emit_json(&summary);
+    }
+    emit(&format!(
+        "wrote tile {index} of {count} (texel rows {}..{} of {height}) to {} in {seconds:.2} s\n",
+        rows.start,
+        rows.end,
+        args.output.display()
+    ))
+}
+
+/// Writes the reconstructed material as `format` and summarises it, with the models' scores
+/// when it chose among several (`files`).
+fn write_material(
+    args: &Args,
+    mut done: Done,
+    format: Format,
+    files: &[PathBuf],
+    scores: Option<Vec<f64>>,
+    bars: &Bars,
+) -> anyhow::Result<()> {
+    record_reconstruction(&mut done.btf, &model_name(done.model), done.pairs, &done.report.guard);
     btf_io::write_with(
         &args.output,
-        &btf,
+        &done.btf,
         &WriteOptions { format, components: args.components },
-        &bars,
+        bars,
     )
     .with_context(|| format!("writing {}", args.output.display()))?;
-
+    let scored = scores.map(|s| files.iter().zip(s).collect::<Vec<_>>());
     if args.json {
         let mut value = serde_json::json!({
             "output": args.output.display().to_string(),
-            "model": files[chosen].display().to_string(),
-            "pairs": pairs.len(),
-            "width": btf.width(),
-            "height": btf.height(),
-            "seconds": seconds,
-            "solves": report.channels,
-            "guard": report.guard,
+            "model": done.model.display().to_string(),
+            "pairs": done.pairs,
+            "width": done.btf.width(),
+            "height": done.btf.height(),
+            "seconds": done.seconds,
+            "solves": done.report.channels,
+            "guard": done.report.guard,
         });
-        if let Some(scores) = scores {
-            value["model_scores"] = files
-                .iter()
-                .zip(scores)
+        if let Some(scored) = scored {
+            value["model_scores"] = scored
+                .into_iter()
                 .map(|(f, s)| serde_json::json!({"model": f.display().to_string(), "cv_error": s}))
                 .collect();
         }
         return emit_json(&value);
     }
+    emit(&material_text(args, &done, format, scored.as_deref()))
+}
+
+/// The text summary of a written material.
+fn material_text(
+    args: &Args,
+    done: &Done,
+    format: Format,
+    scored: Option<&[(&PathBuf, f64)]>,
+) -> String {
     let mut text = format!(
-        "wrote {} ({}, {}×{} texels) from {} pairs with {} in {seconds:.2} s\n",
+        "wrote {} ({}, {}×{} texels) from {} pairs with {} in {:.2} s\n",
         args.output.display(),
         format.name(),
-        btf.width(),
-        btf.height(),
-        pairs.len(),
-        files[chosen].display()
+        done.btf.width(),
+        done.btf.height(),
+        done.pairs,
+        done.model.display(),
+        done.seconds
     );
-    if let Some(scores) = scores {
-        for (f, s) in files.iter().zip(scores) {
-            text.push_str(&format!("  cv log_y error {s:.4}  {}\n", f.display()));
-        }
+    for (f, s) in scored.unwrap_or_default() {
+        text.push_str(&format!("  cv log_y error {s:.4}  {}\n", f.display()));
     }
-    let g = &report.guard;
+    let g = &done.report.guard;
     if g.mode != "off" {
         text.push_str(&format!(
             "  guard ({} range): clamped {} of {} values per channel (log_y, u_over_y, v_over_y: {:?}), {} negative RGB values\n",
@@ -392,7 +469,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             g.negative_rgb
         ));
     }
-    for r in &report.channels {
+    for r in &done.report.channels {
         text.push_str(&format!(
             "  {:<9} rank {}/{} κ {:.3e}{}\n",
             r.channel,
@@ -402,7 +479,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             r.solve.relative_lambda.map(|l| format!(" λ {l:.2e}·σmax²")).unwrap_or_default()
         ));
     }
-    emit(&text)
+    text
 }
 
 /// What a tile's values depend on, so that `btf assemble` joins only tiles of one
