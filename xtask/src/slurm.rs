@@ -80,138 +80,193 @@ fn exercise(root: &Path, btf: &Path) -> Result<String> {
         std::fs::remove_dir_all(&work).with_context(|| format!("removing {}", work.display()))?;
     }
     std::fs::create_dir_all(&work)?;
-    let w = |name: &str| work.join(name).display().to_string();
-    let run = |args: &[&str]| run_btf(btf, args);
-    let mut summary = String::new();
-
-    // One process: the references.
-    let t = Instant::now();
-    run(&[FIT, &["-o", &w("whole.safetensors")]].concat())?;
-    let test = w("leather12.bdi");
-    run(&[
-        "synth",
-        "--class",
-        "leather",
-        "--index",
-        "12",
-        "--size",
-        "12",
-        "--sampling",
-        "hemi2x6",
-        "-o",
-        &test,
-    ])?;
-    run(&[
-        "sample",
-        "--model",
-        &w("whole.safetensors"),
-        "--strategy",
-        "random",
-        "--budget",
-        "12",
-        "-o",
-        &w("s.json"),
-    ])?;
-    run(&["measure", &test, "--samples", &w("s.json"), "-o", &w("measured")])?;
-    let reconstruct = [
-        "reconstruct",
-        "--model",
-        &w("whole.safetensors"),
-        "--samples",
-        &w("s.json"),
-        "--measurements",
-        &w("measured"),
-    ];
-    run(&[&reconstruct[..], &["-o", &w("whole.btf")]].concat())?;
-    summary += &format!(
-        "one process: fit, measurement and reconstruction in {:.1} s\n",
-        t.elapsed().as_secs_f64()
-    );
-
-    // The sharded fit; the first attempt of task 1 is killed (SIGKILL, as the kernel's
-    // OOM killer would), so its retry is exercised.
-    let flaky = wrapper(
-        &work,
-        "btf-killed-once.sh",
-        btf,
-        "if [ \"${SLURM_ARRAY_TASK_ID:-}\" = 1 ] && [ ! -e \"$0.done\" ]; then : > \"$0.done\"; kill -9 $$; fi",
-    )?;
-    let t = Instant::now();
-    run(&[
-        &["slurm-script", "--dir", &w("fit"), "--cpus", "1", "--btf", &flaky, "--"][..],
-        FIT,
-        &["--checkpoints", &w("ckpt"), "-o", &w("sharded.safetensors")],
-    ]
-    .concat())?;
-    let (array, merge) = submit(&work.join("fit/submit.sh"), &conf)?;
-    let states = wait(&conf, &[&array, &merge])?;
-    ensure!(
-        states.iter().all(|(_, s)| s == "COMPLETED"),
-        "the sharded fit did not complete: {states:?}"
-    );
-    let task1 = std::fs::read_to_string(work.join(format!("fit/logs/btf-fit-{array}_1.out")))?;
-    ensure!(
-        task1.contains("attempt 1 of 2 failed with status 137"),
-        "task 1's log does not show its killed first attempt:\n{task1}"
-    );
-    same_bytes(&work.join("sharded.safetensors"), &work.join("whole.safetensors"))?;
-    summary += &format!(
-        "sharded fit (4 tasks, task 1 killed once and retried, then the merge): {:.1} s, model byte-identical\n",
-        t.elapsed().as_secs_f64()
-    );
-
-    // A task cancelled for good: the merge must never run.
-    let slow = wrapper(
-        &work,
-        "btf-slow-task-2.sh",
-        btf,
-        "if [ \"${SLURM_ARRAY_TASK_ID:-}\" = 2 ]; then sleep 300; fi",
-    )?;
-    run(&[
-        &["slurm-script", "--dir", &w("fit-cancelled"), "--cpus", "1", "--btf", &slow, "--"][..],
-        FIT,
-        &["--checkpoints", &w("ckpt-cancelled"), "-o", &w("never.safetensors")],
-    ]
-    .concat())?;
-    let (array, merge) = submit(&work.join("fit-cancelled/submit.sh"), &conf)?;
-    let task2 = format!("{array}_2");
-    wait_for_state(&conf, &task2, "RUNNING")?;
-    scontrol_like(&conf, "scancel", &[&task2])?;
-    let states = wait(&conf, &[&array, &merge])?;
-    let state_of = |id: &str| states.iter().find(|(i, _)| i == id).map(|(_, s)| s.as_str());
-    ensure!(state_of(&task2) == Some("CANCELLED"), "task 2 was not cancelled: {states:?}");
-    ensure!(state_of(&merge) == Some("CANCELLED"), "the merge was not cancelled: {states:?}");
-    ensure!(!work.join("never.safetensors").exists(), "a model was written without task 2");
-    let out = Command::new(btf)
-        .args(["merge", &w("ckpt-cancelled"), "-o", &w("never.safetensors")])
-        .output()?;
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    ensure!(
-        !out.status.success() && stderr.contains("missing") && stderr.contains("2:log_y"),
-        "btf merge accepted the checkpoints without task 2: {stderr}"
-    );
-    summary += "cancelled task 2: the merge job was cancelled by SLURM, `btf merge` refuses the checkpoints (material 2 missing)\n";
-
-    // The tiled reconstruction.
-    let t = Instant::now();
-    run(&[
-        &["slurm-script", "--dir", &w("rec"), "--tiles", "4", "--cpus", "1", "--"][..],
-        &reconstruct,
-        &["-o", &w("tiled.btf")],
-    ]
-    .concat())?;
-    let (array, assemble) = submit(&work.join("rec/submit.sh"), &conf)?;
-    let states = wait(&conf, &[&array, &assemble])?;
-    ensure!(
-        states.iter().all(|(_, s)| s == "COMPLETED"),
-        "the tiled reconstruction did not complete: {states:?}"
-    );
-    same_bytes(&work.join("tiled.btf"), &work.join("whole.btf"))?;
-    summary += &format!(
-        "tiled reconstruction (4 tasks, then the assembly): {:.1} s, BTF byte-identical\n",
-        t.elapsed().as_secs_f64()
-    );
+    let ex = Exercise { btf, work, conf };
+    let mut summary = ex.references()?;
+    summary += &ex.sharded_fit()?;
+    summary += &ex.cancelled_task()?;
+    summary += &ex.tiled_reconstruction()?;
     Ok(summary)
+}
+
+/// The runs of [`exercise`]: each returns its summary lines.
+struct Exercise<'a> {
+    btf: &'a Path,
+    /// The directory every run writes to.
+    work: PathBuf,
+    /// The cluster's `slurm.conf`.
+    conf: PathBuf,
+}
+
+impl Exercise<'_> {
+    /// `name` in the work directory.
+    fn w(&self, name: &str) -> String {
+        self.work.join(name).display().to_string()
+    }
+
+    fn run(&self, args: &[&str]) -> Result<()> {
+        run_btf(self.btf, args)
+    }
+
+    /// The reconstruction of the one-process run and of the tiled one, without `-o`.
+    fn reconstruct(&self) -> [String; 7] {
+        [
+            "reconstruct".into(),
+            "--model".into(),
+            self.w("whole.safetensors"),
+            "--samples".into(),
+            self.w("s.json"),
+            "--measurements".into(),
+            self.w("measured"),
+        ]
+    }
+
+    /// Writes the job scripts of the sharded fit into `dir`, its tasks running `btf`, with
+    /// the checkpoints in `checkpoints` and the model in `output`, and submits them:
+    /// (array job, merge job).
+    fn submit_fit(
+        &self,
+        dir: &str,
+        btf: &str,
+        checkpoints: &str,
+        output: &str,
+    ) -> Result<(String, String)> {
+        let w = |name: &str| self.w(name);
+        self.run(
+            &[
+                &["slurm-script", "--dir", &w(dir), "--cpus", "1", "--btf", btf, "--"][..],
+                FIT,
+                &["--checkpoints", &w(checkpoints), "-o", &w(output)],
+            ]
+            .concat(),
+        )?;
+        submit(&self.work.join(format!("{dir}/submit.sh")), &self.conf)
+    }
+
+    /// One process: the references.
+    fn references(&self) -> Result<String> {
+        let w = |name: &str| self.w(name);
+        let t = Instant::now();
+        self.run(&[FIT, &["-o", &w("whole.safetensors")]].concat())?;
+        let test = w("leather12.bdi");
+        self.run(&[
+            "synth",
+            "--class",
+            "leather",
+            "--index",
+            "12",
+            "--size",
+            "12",
+            "--sampling",
+            "hemi2x6",
+            "-o",
+            &test,
+        ])?;
+        self.run(&[
+            "sample",
+            "--model",
+            &w("whole.safetensors"),
+            "--strategy",
+            "random",
+            "--budget",
+            "12",
+            "-o",
+            &w("s.json"),
+        ])?;
+        self.run(&["measure", &test, "--samples", &w("s.json"), "-o", &w("measured")])?;
+        let reconstruct = self.reconstruct();
+        let reconstruct: Vec<&str> = reconstruct.iter().map(String::as_str).collect();
+        self.run(&[&reconstruct[..], &["-o", &w("whole.btf")]].concat())?;
+        Ok(format!(
+            "one process: fit, measurement and reconstruction in {:.1} s\n",
+            t.elapsed().as_secs_f64()
+        ))
+    }
+
+    /// The sharded fit; the first attempt of task 1 is killed (SIGKILL, as the kernel's
+    /// OOM killer would), so its retry is exercised.
+    fn sharded_fit(&self) -> Result<String> {
+        let (work, conf) = (&self.work, &self.conf);
+        let flaky = wrapper(
+            work,
+            "btf-killed-once.sh",
+            self.btf,
+            "if [ \"${SLURM_ARRAY_TASK_ID:-}\" = 1 ] && [ ! -e \"$0.done\" ]; then : > \"$0.done\"; kill -9 $$; fi",
+        )?;
+        let t = Instant::now();
+        let (array, merge) = self.submit_fit("fit", &flaky, "ckpt", "sharded.safetensors")?;
+        let states = wait(conf, &[&array, &merge])?;
+        ensure!(
+            states.iter().all(|(_, s)| s == "COMPLETED"),
+            "the sharded fit did not complete: {states:?}"
+        );
+        let task1 = std::fs::read_to_string(work.join(format!("fit/logs/btf-fit-{array}_1.out")))?;
+        ensure!(
+            task1.contains("attempt 1 of 2 failed with status 137"),
+            "task 1's log does not show its killed first attempt:\n{task1}"
+        );
+        same_bytes(&work.join("sharded.safetensors"), &work.join("whole.safetensors"))?;
+        Ok(format!(
+            "sharded fit (4 tasks, task 1 killed once and retried, then the merge): {:.1} s, model byte-identical\n",
+            t.elapsed().as_secs_f64()
+        ))
+    }
+
+    /// A task cancelled for good: the merge must never run.
+    fn cancelled_task(&self) -> Result<String> {
+        let (w, work, conf) = (|name: &str| self.w(name), &self.work, &self.conf);
+        let slow = wrapper(
+            work,
+            "btf-slow-task-2.sh",
+            self.btf,
+            "if [ \"${SLURM_ARRAY_TASK_ID:-}\" = 2 ]; then sleep 300; fi",
+        )?;
+        let (array, merge) =
+            self.submit_fit("fit-cancelled", &slow, "ckpt-cancelled", "never.safetensors")?;
+        let task2 = format!("{array}_2");
+        wait_for_state(conf, &task2, "RUNNING")?;
+        scontrol_like(conf, "scancel", &[&task2])?;
+        let states = wait(conf, &[&array, &merge])?;
+        let state_of = |id: &str| states.iter().find(|(i, _)| i == id).map(|(_, s)| s.as_str());
+        ensure!(state_of(&task2) == Some("CANCELLED"), "task 2 was not cancelled: {states:?}");
+        ensure!(state_of(&merge) == Some("CANCELLED"), "the merge was not cancelled: {states:?}");
+        ensure!(!work.join("never.safetensors").exists(), "a model was written without task 2");
+        let out = Command::new(self.btf)
+            .args(["merge", &w("ckpt-cancelled"), "-o", &w("never.safetensors")])
+            .output()?;
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        ensure!(
+            !out.status.success() && stderr.contains("missing") && stderr.contains("2:log_y"),
+            "btf merge accepted the checkpoints without task 2: {stderr}"
+        );
+        Ok("cancelled task 2: the merge job was cancelled by SLURM, `btf merge` refuses the checkpoints (material 2 missing)\n".into())
+    }
+
+    /// The tiled reconstruction.
+    fn tiled_reconstruction(&self) -> Result<String> {
+        let (w, work, conf) = (|name: &str| self.w(name), &self.work, &self.conf);
+        let reconstruct = self.reconstruct();
+        let reconstruct: Vec<&str> = reconstruct.iter().map(String::as_str).collect();
+        let t = Instant::now();
+        self.run(
+            &[
+                &["slurm-script", "--dir", &w("rec"), "--tiles", "4", "--cpus", "1", "--"][..],
+                &reconstruct,
+                &["-o", &w("tiled.btf")],
+            ]
+            .concat(),
+        )?;
+        let (array, assemble) = submit(&work.join("rec/submit.sh"), conf)?;
+        let states = wait(conf, &[&array, &assemble])?;
+        ensure!(
+            states.iter().all(|(_, s)| s == "COMPLETED"),
+            "the tiled reconstruction did not complete: {states:?}"
+        );
+        same_bytes(&work.join("tiled.btf"), &work.join("whole.btf"))?;
+        Ok(format!(
+            "tiled reconstruction (4 tasks, then the assembly): {:.1} s, BTF byte-identical\n",
+            t.elapsed().as_secs_f64()
+        ))
+    }
 }
 
 /// A shell script that runs `prelude` and then `btf` with its arguments.

@@ -92,7 +92,53 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
         .with_context(|| format!("creating {}", out.display()))?;
     let path = |name: &str| out.join(name).display().to_string();
     let (model, full) = (path("model.safetensors"), path("held-out.btf"));
-    if !Path::new(&model).is_file() {
+    make_inputs(root, &o, &model, &full)?;
+    let info: Value = serde_json::from_str(&btf(root, &["model-info", &model, "--json"])?)?;
+    let k = info["components"][0].as_u64().unwrap_or(0) as usize;
+    let patch = info["patch"].as_u64().unwrap_or(1) as usize;
+    let least = k.div_ceil(patch * patch);
+
+    let mut rows = Vec::new();
+    for (strategy, budget) in plans(&o, least) {
+        let set = path(&format!("sets/{strategy}-{budget}.json"));
+        // Each step's output is kept next to its set, so an interrupted run resumes.
+        let done = path(&format!("sets/{strategy}-{budget}.run.json"));
+        let previous = std::fs::read_to_string(&done)
+            .ok()
+            .and_then(|t| serde_json::from_str::<Value>(&t).ok());
+        let (sample, seconds, eval) = match previous {
+            Some(v) => {
+                (v["sample"].clone(), v["seconds"].as_f64().unwrap_or(f64::NAN), v["eval"].clone())
+            }
+            None => sample_and_eval(root, &o, (&strategy, budget), [&model, &full, &set], &done)?,
+        };
+        rows.push(serde_json::json!({
+            "strategy": strategy,
+            "budget": budget,
+            "pairs": sample["pairs"],
+            "lights": sample["lights"],
+            "cameras": sample["cameras"],
+            "kappa": sample["kappa"],
+            "seconds": seconds,
+            "log_y_error": eval["reconstruction_error"]["log_y"],
+            "log_y_projection": eval["projection_error"]["log_y"],
+        }));
+    }
+    let md = markdown(&o, k, patch, &rows);
+    let json =
+        serde_json::to_string_pretty(&serde_json::json!({ "k": k, "patch": patch, "rows": rows }))?;
+    for (name, text) in [("result.md", md.as_str()), ("result.json", json.as_str())] {
+        let tmp = out.join(format!(".{name}.tmp"));
+        std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
+        std::fs::rename(&tmp, out.join(name)).with_context(|| format!("writing {name}"))?;
+    }
+    print!("{md}");
+    Ok(())
+}
+
+/// Fits the model and synthesises the held-out material, unless they exist.
+fn make_inputs(root: &Path, o: &Options, model: &str, full: &str) -> Result<()> {
+    if !Path::new(model).is_file() {
         eprintln!("fitting the {} {} model …", o.class, o.kind);
         btf(
             root,
@@ -111,11 +157,11 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
                 "--keep",
                 &o.keep,
                 "-o",
-                &model,
+                model,
             ],
         )?;
     }
-    if !Path::new(&full).is_file() {
+    if !Path::new(full).is_file() {
         btf(
             root,
             &[
@@ -129,16 +175,16 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
                 "--sampling",
                 &o.sampling,
                 "-o",
-                &full,
+                full,
             ],
         )?;
     }
-    let info: Value = serde_json::from_str(&btf(root, &["model-info", &model, "--json"])?)?;
-    let k = info["components"][0].as_u64().unwrap_or(0) as usize;
-    let patch = info["patch"].as_u64().unwrap_or(1) as usize;
-    let least = k.div_ceil(patch * patch);
+    Ok(())
+}
 
-    let mut rows = Vec::new();
+/// The (strategy, budget) runs: pmap7, then every strategy at every budget of at least
+/// `least` pairs.
+fn plans(o: &Options, least: usize) -> Vec<(String, usize)> {
     let mut plans: Vec<(String, usize)> = vec![("pmap7".into(), 1369)];
     for &b in &o.budgets {
         if b < least {
@@ -149,68 +195,56 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
             plans.push((s.clone(), b));
         }
     }
-    for (strategy, budget) in plans {
-        let set = path(&format!("sets/{strategy}-{budget}.json"));
-        let side = ((budget as f64).sqrt().round() as usize).max(1).to_string();
-        let budget_arg = budget.to_string();
-        let mut args = vec![
-            "sample",
-            "--model",
-            &model,
-            "--strategy",
-            &strategy,
-            "--budget",
-            &budget_arg,
-            "--seed",
-            &o.seed,
-            "--steps",
-            &o.steps,
-            "--json",
-            "-o",
-            &set,
-        ];
-        if strategy == "product" {
-            args.extend(["--lights", &side, "--views", &side]);
-        }
-        // Each step's output is kept next to its set, so an interrupted run resumes.
-        let done = path(&format!("sets/{strategy}-{budget}.run.json"));
-        let previous = std::fs::read_to_string(&done)
-            .ok()
-            .and_then(|t| serde_json::from_str::<Value>(&t).ok());
-        let (sample, seconds, eval) = match previous {
-            Some(v) => {
-                (v["sample"].clone(), v["seconds"].as_f64().unwrap_or(f64::NAN), v["eval"].clone())
-            }
-            None => {
-                eprintln!("{strategy} at {budget} pairs …");
-                let start = Instant::now();
-                let sample: Value = serde_json::from_str(&btf(root, &args)?)?;
-                let seconds = start.elapsed().as_secs_f64();
-                let eval: Value = serde_json::from_str(&btf(
-                    root,
-                    &["eval", "--model", &model, "--samples", &set, &full, "--json"],
-                )?)?;
-                let record =
-                    serde_json::json!({ "sample": sample, "seconds": seconds, "eval": eval });
-                let tmp = format!("{done}.tmp");
-                std::fs::write(&tmp, record.to_string())
-                    .with_context(|| format!("writing {tmp}"))?;
-                std::fs::rename(&tmp, &done).with_context(|| format!("writing {done}"))?;
-                (sample, seconds, eval)
-            }
-        };
-        rows.push(serde_json::json!({
-            "strategy": strategy,
-            "budget": budget,
-            "pairs": sample["pairs"],
-            "lights": sample["lights"],
-            "cameras": sample["cameras"],
-            "kappa": sample["kappa"],
-            "seconds": seconds,
-            "log_y_error": eval["reconstruction_error"]["log_y"],
-            "log_y_projection": eval["projection_error"]["log_y"],
-        }));
+    plans
+}
+
+/// Selects the set of `strategy` at `budget` with `model` into `set` and evaluates it on
+/// `full`; records the outputs and the selection time in `done`.
+fn sample_and_eval(
+    root: &Path,
+    o: &Options,
+    (strategy, budget): (&str, usize),
+    [model, full, set]: [&str; 3],
+    done: &str,
+) -> Result<(Value, f64, Value)> {
+    let side = ((budget as f64).sqrt().round() as usize).max(1).to_string();
+    let budget_arg = budget.to_string();
+    let mut args = vec![
+        "sample",
+        "--model",
+        model,
+        "--strategy",
+        strategy,
+        "--budget",
+        &budget_arg,
+        "--seed",
+        &o.seed,
+        "--steps",
+        &o.steps,
+        "--json",
+        "-o",
+        set,
+    ];
+    if strategy == "product" {
+        args.extend(["--lights", &side, "--views", &side]);
     }
+    eprintln!("{strategy} at {budget} pairs …");
+    let start = Instant::now();
+    let sample: Value = serde_json::from_str(&btf(root, &args)?)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let eval: Value = serde_json::from_str(&btf(
+        root,
+        &["eval", "--model", model, "--samples", set, full, "--json"],
+    )?)?;
+    let record = serde_json::json!({ "sample": sample, "seconds": seconds, "eval": eval });
+    let tmp = format!("{done}.tmp");
+    std::fs::write(&tmp, record.to_string()).with_context(|| format!("writing {tmp}"))?;
+    std::fs::rename(&tmp, done).with_context(|| format!("writing {done}"))?;
+    Ok((sample, seconds, eval))
+}
+
+/// The result table.
+fn markdown(o: &Options, k: usize, patch: usize, rows: &[Value]) -> String {
     let mut md = format!(
         "# Measurement strategies: {} {} model (k = {k}, p = {patch}), {}×{} texels, `{}`\n\n\
          κ of `(I⊗M)U` for the log Y basis, device cost, and the log Y reconstruction error of\n\
@@ -226,7 +260,7 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
         o.steps,
         o.seed
     );
-    for r in &rows {
+    for r in rows {
         md.push_str(&format!(
             "| {} | {} | {} | {} | {} | {:.3e} | {:.2} | {:.1} |\n",
             r["strategy"].as_str().unwrap_or(""),
@@ -239,13 +273,5 @@ pub fn run(root: &Path, args: &[String]) -> Result<()> {
             r["seconds"].as_f64().unwrap_or(f64::NAN)
         ));
     }
-    let json =
-        serde_json::to_string_pretty(&serde_json::json!({ "k": k, "patch": patch, "rows": rows }))?;
-    for (name, text) in [("result.md", md.as_str()), ("result.json", json.as_str())] {
-        let tmp = out.join(format!(".{name}.tmp"));
-        std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
-        std::fs::rename(&tmp, out.join(name)).with_context(|| format!("writing {name}"))?;
-    }
-    print!("{md}");
-    Ok(())
+    md
 }
