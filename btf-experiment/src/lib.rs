@@ -12,6 +12,7 @@
 //! as files).
 
 mod figures;
+mod font;
 mod plot;
 mod png_text;
 mod preset;
@@ -24,7 +25,8 @@ pub use figures::{
     DIFFERENCE_SCALE, FIGURE4_ORDER, Figure4, plot_difference, plot_errors, plot_lines,
     plot_samples,
 };
-pub use plot::{FONT_FAMILY, log_ticks, nice_ticks, tick_label};
+pub use font::FONT_FAMILY;
+pub use plot::{log_ticks, nice_ticks, tick_label};
 pub use preset::{PAPER_TABLE1, PAPER_TABLE2, Preset};
 pub use report::{ExperimentReport, write_report};
 pub use run::{

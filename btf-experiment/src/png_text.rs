@@ -16,7 +16,7 @@ use plotters_backend::{
     BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingBackend, DrawingErrorKind,
 };
 
-use crate::plot::FONT_BYTES;
+use crate::font::FONT_BYTES;
 
 /// The embedded font, parsed once.
 fn font() -> &'static FontRef<'static> {
@@ -193,7 +193,7 @@ mod tests {
         {
             let root =
                 PngBackend(BitMapBackend::with_buffer(&mut pixels, (w, h))).into_drawing_area();
-            let style = crate::plot::font(size).color(&BLACK);
+            let style = crate::font::font(size).color(&BLACK);
             root.draw_text(text, &style, (10, 10)).unwrap();
             root.present().unwrap();
         }
@@ -240,7 +240,7 @@ mod tests {
     /// Sizes are what plotters reports for the same text (anchors therefore place it alike).
     #[test]
     fn the_layout_box_is_plotters_own() {
-        let style = crate::plot::font(24.0);
+        let style = crate::font::font(24.0);
         for text in ["θ = 30°", "ABTF", "|Δ| × 8"] {
             let ((x0, y0), (x1, y1)) = style.layout_box(text).unwrap();
             assert_eq!(layout(text, 24.0), (x1 - x0, y1 - y0), "{text}");
