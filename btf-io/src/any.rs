@@ -1,4 +1,5 @@
-//! One entry point for every form a whole BTF travels in, told apart by what the path is.
+//! One entry point for every form a BTF travels in, told apart by what the path is:
+//! inspecting it ([`inspect_any`]) and reading all or part of it ([`read_any`]).
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
