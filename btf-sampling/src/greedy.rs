@@ -41,12 +41,36 @@ pub struct Greedy {
 }
 
 impl Greedy {
-    /// With the refinement limits of `params` (defaults: 200 steps, patience 50).
+    /// With the refinement limits of `params` (defaults: 200 steps, patience 50), as
+    /// [`crate::strategy_by_name`] builds it.
     pub fn new(params: &StrategyParams) -> Self {
         Greedy {
             steps: params.steps.unwrap_or(DEFAULT_STEPS),
             patience: params.patience.unwrap_or(DEFAULT_PATIENCE),
         }
+    }
+
+    /// At most `swaps` refinement swap proposals after the growth (default
+    /// [`DEFAULT_STEPS`]; 0 keeps the grown set).
+    #[must_use]
+    pub fn refinement_swaps(mut self, swaps: usize) -> Self {
+        self.steps = swaps;
+        self
+    }
+
+    /// Stops refining after `patience` proposals in a row are rejected (default
+    /// [`DEFAULT_PATIENCE`]).
+    #[must_use]
+    pub fn patience(mut self, patience: usize) -> Self {
+        self.patience = patience;
+        self
+    }
+}
+
+impl Default for Greedy {
+    /// [`DEFAULT_STEPS`] refinement proposals, patience [`DEFAULT_PATIENCE`].
+    fn default() -> Self {
+        Greedy::new(&StrategyParams::default())
     }
 }
 

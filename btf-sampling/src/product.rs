@@ -38,9 +38,31 @@ pub struct Product {
 }
 
 impl Product {
-    /// With the step limit and patience of `params` (defaults: 400 steps, no patience).
+    /// With the step limit and patience of `params` (defaults: 400 steps, no patience),
+    /// as [`crate::strategy_by_name`] builds it.
     pub fn new(params: &StrategyParams) -> Self {
         Product { steps: params.steps.unwrap_or(DEFAULT_STEPS), patience: params.patience }
+    }
+
+    /// At most `swaps` light or camera swap proposals (default [`DEFAULT_STEPS`]).
+    #[must_use]
+    pub fn swaps(mut self, swaps: usize) -> Self {
+        self.steps = swaps;
+        self
+    }
+
+    /// Stops after `patience` swap proposals in a row are rejected (default: never).
+    #[must_use]
+    pub fn patience(mut self, patience: usize) -> Self {
+        self.patience = Some(patience);
+        self
+    }
+}
+
+impl Default for Product {
+    /// [`DEFAULT_STEPS`] swap proposals, no patience.
+    fn default() -> Self {
+        Product::new(&StrategyParams::default())
     }
 }
 

@@ -111,6 +111,45 @@ fn product_has_exactly_l_by_v_pairs_and_beats_its_pmap_start() {
     assert!(q.kappa <= p.kappa * (1.0 + 1e-12), "product {} vs pmap7 {}", q.kappa, p.kappa);
 }
 
+/// The typed builders are the strategies `strategy_by_name` makes from the same numbers:
+/// the same set and κ for the same seed, and the limits take effect (0 refinement swaps
+/// keep greedy's grown set, at least as ill-conditioned as the refined one).
+#[test]
+fn typed_builders_match_the_named_strategies() {
+    use btf_sampling::alg1::Alg1;
+    use btf_sampling::greedy::Greedy;
+    use btf_sampling::product::Product;
+    let model = random_model(ModelKind::Abtf { patch: 2 }, hemi(), 30, 21);
+    let params = |steps, patience| StrategyParams { steps: Some(steps), patience: Some(patience) };
+    let run = |s: &dyn MeasurementStrategy, budget: &Budget| {
+        s.select(&model, budget, 5, &NoProgress).unwrap()
+    };
+    let pairs = Budget::pairs(14);
+    let cases: [(Box<dyn MeasurementStrategy>, &str, StrategyParams, &Budget); 3] = [
+        (Box::new(Alg1::fast().steps(50).patience(20)), "alg1", params(50, 20), &pairs),
+        (
+            Box::new(Greedy::default().refinement_swaps(30).patience(7)),
+            "greedy",
+            params(30, 7),
+            &pairs,
+        ),
+        (
+            Box::new(Product::default().swaps(25).patience(9)),
+            "product",
+            params(25, 9),
+            &Budget::product(4, 4),
+        ),
+    ];
+    for (typed, name, p, budget) in &cases {
+        let named = strategy_by_name(name, p).unwrap();
+        let (a, b) = (run(typed.as_ref(), budget), run(named.as_ref(), budget));
+        assert_eq!((a.pairs, a.kappa.to_bits()), (b.pairs, b.kappa.to_bits()), "{name}");
+    }
+    let grown = run(&Greedy::default().refinement_swaps(0), &pairs);
+    let refined = run(&Greedy::default(), &pairs);
+    assert!(refined.kappa <= grown.kappa, "{} vs {}", refined.kappa, grown.kappa);
+}
+
 #[test]
 fn optimised_sets_beat_random_at_the_same_budget() {
     let model = random_model(ModelKind::Abtf { patch: 2 }, hemi(), 40, 14);
