@@ -9,13 +9,14 @@ use std::path::Path;
 enum Kind {
     /// A safetensors file: an 8-byte little-endian header length, then a JSON object.
     Model,
-    /// A Bonn file (its `!…` signature), a zip archive or an exr-dir folder.
+    /// A BTF in any form the tool reads (`btf_io::inspect_any` accepts it).
     Btf,
     Other,
 }
 
 fn sniff(path: &Path) -> Kind {
-    if path.join("manifest.json").is_file() {
+    // A BTF is whatever the tool reads as one (Bonn header, exr-dir manifest, zip listing).
+    if btf_io::inspect_any(path).is_ok() {
         return Kind::Btf;
     }
     if !std::fs::metadata(path).is_ok_and(|m| m.is_file()) {
@@ -25,15 +26,7 @@ fn sniff(path: &Path) -> Kind {
     let Ok(n) = std::fs::File::open(path).and_then(|mut f| f.read(&mut start)) else {
         return Kind::Other;
     };
-    let start = &start[..n];
-    const SIGNATURES: [&[u8]; 4] = [b"!BDIF", b"!DFMF", b"!FMF", b"!PVF"];
-    if start.starts_with(b"PK\x03\x04") || SIGNATURES.iter().any(|s| start.starts_with(s)) {
-        Kind::Btf
-    } else if n == 10 && start[8] == b'{' && start[9] == b'"' {
-        Kind::Model
-    } else {
-        Kind::Other
-    }
+    if n == 10 && start[8] == b'{' && start[9] == b'"' { Kind::Model } else { Kind::Other }
 }
 
 /// The hint for `error`, if it is a failure to read a file of the other kind.
