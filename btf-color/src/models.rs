@@ -148,6 +148,16 @@ impl ModelChannel {
     pub const ALL: [ModelChannel; 3] =
         [ModelChannel::LogY, ModelChannel::UOverY, ModelChannel::VOverY];
 
+    /// The three channel names in storage order, as data holding colour model 11 is named.
+    pub fn names() -> Vec<String> {
+        ModelChannel::ALL.iter().map(|c| c.name().to_string()).collect()
+    }
+
+    /// Whether `names` are exactly the three of colour model 11, in storage order.
+    pub fn are_names(names: &[String]) -> bool {
+        names.len() == 3 && ModelChannel::ALL.iter().zip(names).all(|(c, n)| c.name() == n)
+    }
+
     /// The stable name used in model files and JSON output (`log_y`, `u_over_y`, `v_over_y`).
     pub fn name(self) -> &'static str {
         match self {

@@ -398,8 +398,7 @@ impl Btf {
 
     /// Whether the channels are the three of colour model 11 (`log_y`, `u_over_y`, `v_over_y`).
     pub fn is_model11(&self) -> bool {
-        self.channels.len() == 3
-            && btf_color::ModelChannel::ALL.iter().zip(&self.channels).all(|(c, n)| c.name() == n)
+        btf_color::ModelChannel::are_names(&self.channels)
     }
 
     /// Converts linear RGB to colour model 11 in place (method.md §2) and renames the
@@ -415,7 +414,7 @@ impl Btf {
         let (r, rest) = self.data.split_at_mut(plane);
         let (g, b) = rest.split_at_mut(plane);
         btf_color::encode_model11_planar(r, g, b);
-        self.channels = btf_color::ModelChannel::ALL.iter().map(|c| c.name().to_string()).collect();
+        self.channels = btf_color::ModelChannel::names();
         Ok(())
     }
 

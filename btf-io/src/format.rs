@@ -337,7 +337,7 @@ fn read_input<R: Read + Seek>(
     match &parsed {
         Parsed::Dfmf(h) if options.raw => {
             let names = match h.color_number {
-                11 => ModelChannel::ALL.iter().map(|c| c.name().to_string()).collect(),
+                11 => ModelChannel::names(),
                 0 => c.channels.clone(),
                 _ => (0..c.channels.len()).map(|i| format!("d{i}")).collect(),
             };

@@ -69,10 +69,6 @@ pub struct ChannelReport {
     pub cross_validation: Option<CvReport>,
 }
 
-fn model11_names() -> Vec<String> {
-    ModelChannel::ALL.iter().map(|c| c.name().to_string()).collect()
-}
-
 /// Reconstructs a material in colour model 11 from a sparse measurement (linear RGB, or
 /// already colour model 11): per channel its model's [`Reconstructor`] (built with
 /// `params.solver`) and the blended patch reconstruction. The result's channels are
@@ -130,7 +126,7 @@ pub fn reconstruct_model11_rows(
     let mut out = Btf::zeros(
         w,
         band,
-        model11_names(),
+        ModelChannel::names(),
         meas.lights().clone(),
         meas.views().clone(),
         &Limits::default(),

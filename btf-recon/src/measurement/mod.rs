@@ -228,8 +228,7 @@ impl Measurement {
 
     /// Whether the channels are colour model 11.
     pub fn is_model11(&self) -> bool {
-        self.channels.len() == 3
-            && btf_color::ModelChannel::ALL.iter().zip(&self.channels).all(|(c, n)| c.name() == n)
+        btf_color::ModelChannel::are_names(&self.channels)
     }
 
     /// Linear RGB → colour model 11, per measured value (the transform is per value, so
@@ -248,7 +247,7 @@ impl Measurement {
         let (r, rest) = self.data.split_at_mut(plane);
         let (g, b) = rest.split_at_mut(plane);
         btf_color::encode_model11_planar(r, g, b);
-        self.channels = btf_color::ModelChannel::ALL.iter().map(|c| c.name().to_string()).collect();
+        self.channels = btf_color::ModelChannel::names();
         Ok(())
     }
 
