@@ -120,3 +120,49 @@ fn checkpoints_of_another_input_are_refused_or_refitted() {
     ok(&plain);
     assert_eq!(std::fs::read(&resumed).unwrap(), std::fs::read(&fresh).unwrap());
 }
+
+/// `--crop` fits a rectangle of every file: the model's columns are the crop's texels, a
+/// crop outside a file is one error naming it, and checkpoints of another crop are stale.
+#[test]
+fn fit_from_files_with_a_crop() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    for i in ["1", "2"] {
+        let file = d(&format!("m{i}.btf"));
+        ok(&[
+            "synth",
+            "--class",
+            "wood",
+            "--index",
+            i,
+            "--size",
+            "10",
+            "--sampling",
+            "hemi2x6",
+            "-o",
+            &file,
+        ]);
+    }
+    let (m1, m2, model, ck) = (d("m1.btf"), d("m2.btf"), d("crop.safetensors"), d("ck"));
+    let fit = |crop: &str, extra: &[&str]| {
+        let mut v = vec!["fit", "--from", &m1, &m2, "--kind", "abrdf", "--components", "5,3,3"];
+        v.extend(["--keep", "8", "--crop", crop]);
+        v.extend_from_slice(extra);
+        btf(&v)
+    };
+    let out = fit("2,3,6,5", &["--checkpoints", &ck, "-o", &model]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&ok(&["model-info", &model, "--json"])).unwrap();
+    assert_eq!(json["columns"], 2 * 6 * 5, "two materials × the crop's 30 texels");
+
+    let out = fit("6,0,6,5", &["-o", &model]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("m1.btf") && err.contains("crop"), "{err}");
+
+    let out = fit("0,0,6,5", &["--checkpoints", &ck, "-o", &model]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("checkpoint of another input"), "{err}");
+}

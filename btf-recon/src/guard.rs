@@ -50,6 +50,11 @@ pub struct GuardReport {
     pub negative_rgb: u64,
     /// Values per channel (texels × pairs), the denominator of the counts above.
     pub values_per_channel: u64,
+    /// For a guard applied per texel ([`crate::reconstruct_factored`]): the texels per
+    /// channel pulled towards the reference, `clamped` then counting the values that were
+    /// outside the bounds. `None` where single values are clamped.
+    #[serde(default)]
+    pub shrunk_texels: Option<[u64; 3]>,
 }
 
 impl GuardReport {

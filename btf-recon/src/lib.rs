@@ -16,7 +16,8 @@
 //! Past one process: a band of texel rows reconstructs bit-identically to those rows of
 //! the whole texture ([`reconstruct_material_rows`]), so a texture split into tiles
 //! ([`tile_rows`], [`ReconTile`]) by separate jobs joins ([`assemble`]) into exactly the
-//! one-process result.
+//! one-process result. With ABRDF models a texture of any size is reconstructed as DFMF
+//! factors without forming the dense result ([`reconstruct_factored`]).
 //!
 //! ```
 //! use btf_color::ModelChannel;
@@ -42,6 +43,7 @@
 mod channels;
 mod cv;
 mod error;
+mod factored;
 mod guard;
 mod material;
 mod measured;
@@ -54,6 +56,7 @@ mod tile;
 pub use channels::ChannelModels;
 pub use cv::{CrossValidation, CvReport, ModelChoice, choose_model, cross_validate};
 pub use error::{Error, Result};
+pub use factored::reconstruct_factored;
 pub use guard::{ChannelRanges, Guard, GuardReport, value_range, widen};
 pub use material::{
     ChannelReport, Evaluation, ReconParams, ReconReport, evaluate, evaluate_with_projection,

@@ -1,5 +1,6 @@
 //! A whole material: colour model 11, one model per channel, back to linear RGB.
 
+use std::borrow::Cow;
 use std::ops::Range;
 use std::time::Instant;
 
@@ -69,6 +70,27 @@ pub struct ChannelReport {
     pub cross_validation: Option<CvReport>,
 }
 
+impl ChannelReport {
+    /// The report of channel `c` solved by `rec`.
+    pub(crate) fn new(c: usize, rec: &Reconstructor<'_>, cv: Option<CvReport>) -> Self {
+        ChannelReport {
+            channel: ModelChannel::ALL[c].name(),
+            solve: rec.info().clone(),
+            cross_validation: cv,
+        }
+    }
+}
+
+/// `measurement` in colour model 11: itself, or an encoded copy.
+pub(crate) fn in_model11(measurement: &Measurement) -> Result<Cow<'_, Measurement>> {
+    if measurement.is_model11() {
+        return Ok(Cow::Borrowed(measurement));
+    }
+    let mut m = measurement.clone();
+    m.encode_model11()?;
+    Ok(Cow::Owned(m))
+}
+
 /// Reconstructs a material in colour model 11 from a sparse measurement (linear RGB, or
 /// already colour model 11): per channel its model's [`Reconstructor`] (built with
 /// `params.solver`) and the blended patch reconstruction. The result's channels are
@@ -113,15 +135,7 @@ pub fn reconstruct_model11_rows(
             rows.start, rows.end
         )));
     }
-    let encoded;
-    let meas = if measurement.is_model11() {
-        measurement
-    } else {
-        let mut m = measurement.clone();
-        m.encode_model11()?;
-        encoded = m;
-        &encoded
-    };
+    let meas = &*in_model11(measurement)?;
     let band = rows.len();
     let mut out = Btf::zeros(
         w,
@@ -170,11 +184,7 @@ pub fn reconstruct_model11_rows(
         if let Some(b) = &bounds {
             clamped[c] = clamp_values(slot, b[c]);
         }
-        reports.push(ChannelReport {
-            channel: ModelChannel::ALL[c].name(),
-            solve: rec.info().clone(),
-            cross_validation: cv,
-        });
+        reports.push(ChannelReport::new(c, &rec, cv));
     }
     progress.finish();
     let guard = GuardReport {
@@ -183,6 +193,7 @@ pub fn reconstruct_model11_rows(
         clamped,
         negative_rgb: 0,
         values_per_channel: plane as u64,
+        shrunk_texels: None,
     };
     if guard.clamped.iter().any(|&n| n > 0) {
         log::info!(

@@ -5,37 +5,13 @@
 //! with the raw one wherever the raw one is inside them.
 
 use btf_color::ModelChannel;
-use btf_io::{NoProgress, Sampling};
+use btf_io::NoProgress;
 use btf_model::{ChannelModel, ModelKind};
 use btf_recon::{ChannelModels, Guard, Measurement, ReconParams, reconstruct_model11};
-use ndarray::{Array1, Array2, ShapeBuilder};
+use ndarray::{Array1, Array2};
 
-/// Rows 0 and 1 of the two basis vectors, before orthonormalisation, are (1, 1) and
-/// (1, 1 + δ): measured there, the vectors are almost the same.
-const DELTA: f64 = 1e-3;
-
-fn sampling() -> Sampling {
-    Sampling::regular_hemisphere(1, 3) // 4 directions, n = 16 pairs
-}
-
-/// A 16×2 orthonormal basis (Gram–Schmidt in f64 of fixed columns, stored f32).
-fn basis() -> Array2<f32> {
-    let n = 16;
-    let a: Vec<f64> = (0..n).map(|r| if r < 2 { 1.0 } else { 0.3 + 0.05 * r as f64 }).collect();
-    let b: Vec<f64> = (0..n)
-        .map(|r| match r {
-            0 => 1.0,
-            1 => 1.0 + DELTA,
-            _ => 0.9 - 0.04 * r as f64,
-        })
-        .collect();
-    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let q1: Vec<f64> = a.iter().map(|x| x / norm(&a)).collect();
-    let dot: f64 = q1.iter().zip(&b).map(|(x, y)| x * y).sum();
-    let r: Vec<f64> = b.iter().zip(&q1).map(|(y, x)| y - dot * x).collect();
-    let q2: Vec<f64> = r.iter().map(|x| x / norm(&r)).collect();
-    Array2::from_shape_fn((n, 2).f(), |(i, j)| if j == 0 { q1[i] as f32 } else { q2[i] as f32 })
-}
+mod common;
+use common::{basis, sampling};
 
 fn models() -> Vec<ChannelModel> {
     let s = sampling();

@@ -48,7 +48,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut btf = assembled.btf;
     let name = assembled.run["model_name"].as_str().unwrap_or_default().to_string();
     let pairs = assembled.run["pairs"].as_u64().unwrap_or_default() as usize;
-    record_reconstruction(&mut btf, &name, pairs, &assembled.guard);
+    record_reconstruction(&mut btf.metadata, &name, pairs, &assembled.guard);
     btf_io::write_with(
         &args.output,
         &btf,

@@ -62,6 +62,10 @@ pub struct Params {
     /// Fit these BTF files instead: a folder (every BTF file in it, sorted by name) or files.
     #[arg(long, num_args = 1.., value_name = "DIR|FILES")]
     pub from: Vec<PathBuf>,
+    /// With --from: fit this texel rectangle of every file (e.g. the paper's 128×128 crop of
+    /// a 400×400 material, `136,136,128,128`); a DFMF file is read without forming the rest.
+    #[arg(long, value_name = "X,Y,W,H", requires = "from", value_parser = crate::values::parse_crop)]
+    pub crop: Option<btf_io::Crop>,
     /// Model kind: abtf (p×p patches) or abrdf (single texels).
     #[arg(long, default_value = "abtf", value_parser = ["abtf", "abrdf"])]
     pub kind: String,
@@ -182,7 +186,8 @@ pub(crate) fn input_files(from: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
 
 pub(crate) fn source(args: &Params) -> anyhow::Result<Box<dyn MaterialSource>> {
     if !args.from.is_empty() {
-        return Ok(Box::new(FileSource::new(input_files(&args.from)?, ReadOptions::default())));
+        let options = ReadOptions { crop: args.crop, ..ReadOptions::default() };
+        return Ok(Box::new(FileSource::new(input_files(&args.from)?, options)));
     }
     let Some(class) = &args.class else {
         bail!("say what to fit: --class NAME (built-in database) or --from DIR|FILES");

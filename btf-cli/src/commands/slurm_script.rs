@@ -182,7 +182,8 @@ fn fit_steps(a: &fit::Args) -> anyhow::Result<(Step, Step)> {
         for path in fit::input_files(&a.fit.from)? {
             let info = btf_io::inspect_any(&path)
                 .with_context(|| format!("reading {}", path.display()))?;
-            let t = (info.width * info.height, info.lights.len(), info.views.len());
+            let texels = a.fit.crop.map_or(info.width * info.height, |c| c.width * c.height);
+            let t = (texels, info.lights.len(), info.views.len());
             if t.0 * t.1 * t.2 > most.0 * most.1 * most.2 {
                 most = t;
             }
@@ -256,6 +257,9 @@ fn fit_arguments(a: &fit::Args, checkpoints: &Path) -> anyhow::Result<Vec<String
         v.push("--from".into());
         for f in fit::input_files(&a.fit.from)? {
             v.push(quote_path(&absolute(&f)?));
+        }
+        if let Some(c) = a.fit.crop {
+            v.extend(["--crop".into(), format!("{},{},{},{}", c.x, c.y, c.width, c.height)]);
         }
     }
     v.extend(["--kind".into(), quote(&a.fit.kind), "--patch".into(), a.fit.patch.to_string()]);

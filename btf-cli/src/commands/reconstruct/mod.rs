@@ -1,6 +1,7 @@
 //! `btf reconstruct --model MODEL|--models DIR --samples SAMPLES.json --measurements DIR
 //! [--ridge auto|λ] [--tile I --tiles N] -o OUT`: a full BTF from a lab's sparse
-//! measurement, or one band of its texel rows as a tile for `btf assemble`.
+//! measurement, or one band of its texel rows as a tile for `btf assemble`, or with
+//! `--factored` the DFMF factors of a texture too large to hold dense.
 
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -18,6 +19,8 @@ use btf_sampling::SampleSetFile;
 
 use super::{emit, emit_json};
 use crate::progress::Bars;
+
+mod factored;
 
 /// How coefficients are solved: the paper's pseudo-inverse, or ridge.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -111,6 +114,13 @@ pub struct Args {
     /// model's training range (and sets negative RGB to 0).
     #[arg(long)]
     pub raw: bool,
+    /// Keep the result as DFMF factors (ABRDF models only): the model's basis and one row of
+    /// coefficients per texel, never the dense BTF, for textures too large for memory (400×400
+    /// texels at 151×151 directions would need 44 GB dense). The guard then pulls each texel
+    /// that leaves its bounds towards the mean of the texels inside them, instead of clamping
+    /// single values.
+    #[arg(long, conflicts_with_all = ["tile", "tiles", "components"])]
+    pub factored: bool,
     /// Reconstruct only band I (0-based) of the --tiles bands of texel rows, into a tile.
     #[arg(long, value_name = "I", requires = "tiles")]
     pub tile: Option<usize>,
@@ -153,7 +163,7 @@ fn model_name(model: &Path) -> String {
 /// Records how the BTF was made in its metadata (the file's XML block): the model's file
 /// name, the pair count and the guard with its bounds and counts.
 pub fn record_reconstruction(
-    btf: &mut btf_io::Btf,
+    metadata: &mut btf_io::Metadata,
     name: &str,
     pairs: usize,
     guard: &btf_recon::GuardReport,
@@ -173,9 +183,12 @@ pub fn record_reconstruction(
             c => c.to_string(),
         })
         .collect();
-    btf.metadata.measurement_setup = format!("btf reconstruct {} pairs", pairs);
-    btf.metadata.xml = format!(
-        "<reconstruction tool=\"btf {}\" model=\"{escaped}\" pairs=\"{pairs}\"><guard mode=\"{}\"{bounds} clamped=\"{} {} {}\" negative_rgb=\"{}\"/></reconstruction>",
+    let shrunk = guard.shrunk_texels.map_or_else(String::new, |[a, b, c]| {
+        format!(" per_texel=\"true\" shrunk_texels=\"{a} {b} {c}\"")
+    });
+    metadata.measurement_setup = format!("btf reconstruct {} pairs", pairs);
+    metadata.xml = format!(
+        "<reconstruction tool=\"btf {}\" model=\"{escaped}\" pairs=\"{pairs}\"><guard mode=\"{}\"{bounds} clamped=\"{} {} {}\" negative_rgb=\"{}\"{shrunk}/></reconstruction>",
         env!("CARGO_PKG_VERSION"),
         guard.mode,
         guard.clamped[0],
@@ -252,6 +265,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         batch_bytes: DEFAULT_BATCH_BYTES,
         guard: super::guard_for(&models[chosen], &files[chosen], args.raw),
     };
+    if args.factored {
+        let format = format.expect("--factored excludes --tile");
+        let model = (&models[chosen], files[chosen].as_path());
+        return factored::run(&args, model, &measured, &params, format, start);
+    }
     let rows = match tiled {
         Some((index, count)) => tile_rows(measured.height(), index, count)
             .with_context(|| format!("--tile {index} --tiles {count}"))?,
@@ -407,7 +425,12 @@ fn write_material(
     scores: Option<Vec<f64>>,
     bars: &Bars,
 ) -> anyhow::Result<()> {
-    record_reconstruction(&mut done.btf, &model_name(done.model), done.pairs, &done.report.guard);
+    record_reconstruction(
+        &mut done.btf.metadata,
+        &model_name(done.model),
+        done.pairs,
+        &done.report.guard,
+    );
     btf_io::write_with(
         &args.output,
         &done.btf,
