@@ -97,6 +97,8 @@ enum Command {
     Man(commands::docs::ManArgs),
     /// Simulate, reconstruct and report projection and reconstruction errors.
     Eval(commands::eval::Args),
+    /// How far one BTF file is from another, in colour model 11 and in linear RGB.
+    Compare(commands::compare::Args),
 }
 
 /// Most threads `--threads` accepts: more than a few per core only costs memory and time
@@ -170,6 +172,7 @@ fn main() -> ExitCode {
         Command::Completions(args) => commands::docs::completions(args, Cli::command()),
         Command::Man(args) => commands::docs::man(args, Cli::command()),
         Command::Eval(args) => commands::eval::run(args),
+        Command::Compare(args) => commands::compare::run(args),
         Command::Synth(args) => commands::synth::run(args),
         Command::Sheet(args) => commands::sheet::run(args),
         Command::Sample(args) => commands::sample::run(args),

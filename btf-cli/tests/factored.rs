@@ -78,6 +78,32 @@ fn factored_reconstruction_matches_the_dense_one() {
     }
     assert!(worst > 0.0, "the two paths were compared");
 
+    // `btf compare` of the truth and the factored file, against the library's metrics on the
+    // same files read here; a crop compares that rectangle only.
+    let v: serde_json::Value =
+        serde_json::from_str(&ok(&["compare", &test, &guarded, "--json"])).unwrap();
+    let truth = btf_io::read(Path::new(&test), &Default::default()).unwrap();
+    let estimate = btf_io::read(Path::new(&guarded), &Default::default()).unwrap();
+    let rgb = btf_recon::compare_rgb(&truth, &estimate).unwrap();
+    assert_eq!(v["rgb_error"].as_f64(), Some(rgb.relative_error));
+    assert_eq!(v["out_of_range"].as_f64(), Some(rgb.out_of_range));
+    assert!(v["log_y_error"].as_f64().unwrap() > 0.0, "{v}");
+    let crop: serde_json::Value =
+        serde_json::from_str(&ok(&["compare", &test, &test, "--crop", "1,2,4,3", "--json"]))
+            .unwrap();
+    assert_eq!((crop["width"].as_u64(), crop["height"].as_u64()), (Some(4), Some(3)));
+    assert_eq!((crop["rgb_error"].as_f64(), crop["log_y_error"].as_f64()), (Some(0.0), Some(0.0)));
+    let other = p(d, "other.bdi");
+    ok(&[
+        &["synth", "--class", "wood", "--index", "12", "--size", "8"][..],
+        &small[2..],
+        &["-o", &other],
+    ]
+    .concat());
+    let o = btf(&["compare", &test, &other]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cannot be compared"));
+
     for (extra, needle) in [
         (vec!["--model", &abtf, "--factored", "-o", &guarded], "ABRDF"),
         (vec!["--model", &model, "--factored", "-o", &dense], "DFMF"),

@@ -194,6 +194,7 @@ fn every_command_speaks_json_with_one_vocabulary() {
     );
     add("assemble", vec!["assemble", &tile0, "-o", &s("joined.btf")]);
     add("eval", vec!["eval", "--model", &model, "--samples", &samples, &bdi]);
+    add("compare", vec!["compare", &bdi, &s("joined.btf")]);
     add(
         "slurm-script",
         vec![

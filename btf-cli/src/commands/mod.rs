@@ -4,6 +4,7 @@
 
 pub mod abrdf;
 pub mod assemble;
+pub mod compare;
 pub mod convert;
 pub mod demo;
 pub mod docs;
