@@ -92,9 +92,9 @@ pub fn list_files(dir: &Path) -> Result<Vec<PathBuf>> {
 
 /// `.<name>.btf-tmp-<random>` beside `path`.
 fn temporary_sibling(path: &Path) -> Result<PathBuf> {
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| Error::Argument(format!("{}: not a file path", path.display())))?;
+    let file_name = path.file_name().ok_or_else(|| {
+        Error::invalid_parameter("output path", format!("{}: not a file path", path.display()))
+    })?;
     let mut random = [0u8; 8];
     getrandom::fill(&mut random)
         .map_err(|e| Error::io(path, std::io::Error::other(format!("no random name: {e}"))))?;

@@ -190,15 +190,18 @@ impl Btf {
             &Limits::unlimited(),
         )?;
         if data.len() != len {
-            return Err(Error::Argument(format!(
-                "BTF data hold {} values, {}×{} texels × {} channels × {}×{} directions need {len}",
-                data.len(),
-                width,
-                height,
-                channels.len(),
-                lights.len(),
-                views.len()
-            )));
+            return Err(Error::invalid_parameter(
+                "BTF shape",
+                format!(
+                    "BTF data hold {} values, {}×{} texels × {} channels × {}×{} directions need {len}",
+                    data.len(),
+                    width,
+                    height,
+                    channels.len(),
+                    lights.len(),
+                    views.len()
+                ),
+            ));
         }
         Ok(Btf { width, height, channels, lights, views, data, metadata: Metadata::default() })
     }
@@ -213,9 +216,12 @@ impl Btf {
         limits: &Limits,
     ) -> Result<usize> {
         if width == 0 || height == 0 || channels == 0 || lights == 0 || views == 0 {
-            return Err(Error::Argument(format!(
-                "a BTF needs at least one texel, channel and direction (got {width}×{height} texels, {channels} channels, {lights}×{views} directions)"
-            )));
+            return Err(Error::invalid_parameter(
+                "BTF shape",
+                format!(
+                    "a BTF needs at least one texel, channel and direction (got {width}×{height} texels, {channels} channels, {lights}×{views} directions)"
+                ),
+            ));
         }
         let count =
             width as u128 * height as u128 * channels as u128 * lights as u128 * views as u128;
@@ -370,10 +376,13 @@ impl Btf {
             || x.checked_add(w).is_none_or(|e| e > self.width)
             || y.checked_add(h).is_none_or(|e| e > self.height)
         {
-            return Err(Error::Argument(format!(
-                "crop {x},{y},{w},{h} lies outside the {}×{} texture",
-                self.width, self.height
-            )));
+            return Err(Error::invalid_parameter(
+                "BTF shape",
+                format!(
+                    "crop {x},{y},{w},{h} lies outside the {}×{} texture",
+                    self.width, self.height
+                ),
+            ));
         }
         let n = self.pairs();
         let mut data = Vec::with_capacity(self.channels.len() * w * h * n);
@@ -405,10 +414,13 @@ impl Btf {
     /// channels `log_y`, `u_over_y`, `v_over_y`.
     pub fn encode_model11(&mut self) -> Result<()> {
         if self.channels.len() != 3 || self.is_model11() {
-            return Err(Error::Argument(format!(
-                "colour model 11 needs three linear RGB channels, this BTF has {:?}",
-                self.channels
-            )));
+            return Err(Error::invalid_parameter(
+                "BTF shape",
+                format!(
+                    "colour model 11 needs three linear RGB channels, this BTF has {:?}",
+                    self.channels
+                ),
+            ));
         }
         let plane = self.texels() * self.pairs();
         let (r, rest) = self.data.split_at_mut(plane);
@@ -421,10 +433,10 @@ impl Btf {
     /// Converts colour model 11 back to linear RGB in place with the exact inverse.
     pub fn decode_model11(&mut self) -> Result<()> {
         if !self.is_model11() {
-            return Err(Error::Argument(format!(
-                "this BTF's channels {:?} are not colour model 11",
-                self.channels
-            )));
+            return Err(Error::invalid_parameter(
+                "BTF shape",
+                format!("this BTF's channels {:?} are not colour model 11", self.channels),
+            ));
         }
         let plane = self.texels() * self.pairs();
         let (a, rest) = self.data.split_at_mut(plane);

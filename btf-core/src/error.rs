@@ -52,9 +52,14 @@ pub enum Error {
         /// Why.
         what: String,
     },
-    /// Arguments that do not fit the data (a crop outside the texture, an index out of range).
-    #[error("{0}")]
-    Argument(String),
+    /// A parameter or argument that does not fit the data (a crop outside the texture, an index out of range): which one, and why (with the offending value).
+    #[error("{what}: invalid parameter: {reason}")]
+    InvalidParameter {
+        /// The parameter, or the operation it belongs to.
+        what: &'static str,
+        /// What is wrong, with the offending value.
+        reason: String,
+    },
     /// A colour model problem.
     #[error(transparent)]
     Color(#[from] btf_color::Error),
@@ -64,6 +69,11 @@ pub enum Error {
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
+    /// An [`Error::InvalidParameter`].
+    pub fn invalid_parameter(what: &'static str, reason: impl Into<String>) -> Self {
+        Error::InvalidParameter { what, reason: reason.into() }
+    }
+
     /// An [`Error::Io`] for `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io { path: path.into(), source }

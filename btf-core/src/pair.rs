@@ -69,7 +69,7 @@ impl PairSet {
     /// Checks `pairs` against a sampling of `lights × views` directions.
     ///
     /// # Errors
-    /// [`Error::Argument`] naming the first pair outside the sampling or seen before.
+    /// [`Error::InvalidParameter`] naming the first pair outside the sampling or seen before.
     pub fn new(
         pairs: impl IntoIterator<Item = impl Into<Pair>>,
         lights: usize,
@@ -79,16 +79,19 @@ impl PairSet {
         let mut seen = vec![false; lights * views];
         for (i, p) in pairs.iter().enumerate() {
             if p.light >= lights || p.view >= views {
-                return Err(Error::Argument(format!(
-                    "pair {i} = [{}, {}] is outside the {lights}×{views} sampling",
-                    p.light, p.view
-                )));
+                return Err(Error::invalid_parameter(
+                    "pair set",
+                    format!(
+                        "pair {i} = [{}, {}] is outside the {lights}×{views} sampling",
+                        p.light, p.view
+                    ),
+                ));
             }
             if std::mem::replace(&mut seen[p.row(lights)], true) {
-                return Err(Error::Argument(format!(
-                    "pair {i} = [{}, {}] appears twice",
-                    p.light, p.view
-                )));
+                return Err(Error::invalid_parameter(
+                    "pair set",
+                    format!("pair {i} = [{}, {}] appears twice", p.light, p.view),
+                ));
             }
         }
         Ok(PairSet { pairs, lights, views })

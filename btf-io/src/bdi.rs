@@ -366,21 +366,27 @@ pub(crate) fn write(path: &Path, btf: &Btf, progress: &dyn Progress) -> Result<(
     // f16 holds |v| ≤ 65504; refuse rather than write ∞ (or NaN) into a file.
     if let Some(i) = btf.data().iter().position(|&v| !f16::from_f32(v).is_finite()) {
         let (c, t) = (i / (texels * n), (i / n) % texels);
-        return Err(Error::Argument(format!(
-            "{}: value {} of channel {c} at texel ({}, {}) cannot be stored as f16 in a BDI (finite, |v| ≤ 65504)",
-            path.display(),
-            btf.data()[i],
-            t % btf.width(),
-            t / btf.width()
-        )));
+        return Err(Error::invalid_parameter(
+            "BDI",
+            format!(
+                "{}: value {} of channel {c} at texel ({}, {}) cannot be stored as f16 in a BDI (finite, |v| ≤ 65504)",
+                path.display(),
+                btf.data()[i],
+                t % btf.width(),
+                t / btf.width()
+            ),
+        ));
     }
     let per_chunk = btf.width() * SCAN_LINES as usize;
     let chunk_bytes = u64::from(SCAN_LINES) * btf.width() as u64 * (nc * n) as u64 * 2;
     if chunk_bytes > u64::from(u32::MAX) {
-        return Err(Error::Argument(format!(
-            "{}: a chunk of {SCAN_LINES} scan lines would hold {chunk_bytes} bytes, more than the 32-bit length field",
-            path.display()
-        )));
+        return Err(Error::invalid_parameter(
+            "BDI",
+            format!(
+                "{}: a chunk of {SCAN_LINES} scan lines would hold {chunk_bytes} bytes, more than the 32-bit length field",
+                path.display()
+            ),
+        ));
     }
     let chunks = texels.div_ceil(per_chunk);
     progress.begin("writing BDI", chunks as u64);

@@ -186,35 +186,41 @@ pub(crate) fn read_data<R: Read + Seek>(
 /// one scalar size for all channels).
 ///
 /// # Errors
-/// [`Error::Argument`] if the shapes disagree or values are not finite; [`Error::Io`].
+/// [`Error::InvalidParameter`] if the shapes disagree or values are not finite; [`Error::Io`].
 pub fn write_dfmf_factors(path: &Path, f: &DfmfFactors) -> Result<()> {
     let header =
         HeaderOut::new(path, &f.metadata, &f.channels, &f.lights, &f.views, f.width, f.height)?;
     let (n, m) = (f.lights.len() * f.views.len(), f.width * f.height);
     if f.planes.len() != f.channels.len() {
-        return Err(Error::Argument(format!(
-            "{}: {} factor planes for {} channels",
-            path.display(),
-            f.planes.len(),
-            f.channels.len()
-        )));
+        return Err(Error::invalid_parameter(
+            "DFMF factors",
+            format!(
+                "{}: {} factor planes for {} channels",
+                path.display(),
+                f.planes.len(),
+                f.channels.len()
+            ),
+        ));
     }
     f.color_model.check_channels(f.channels.len())?;
     for (c, p) in f.planes.iter().enumerate() {
         let k = p.s.len();
         if p.u.dim() != (n, k) || p.sxv.dim() != (m, k) {
-            return Err(Error::Argument(format!(
-                "{}: channel {c}: U is {:?}, SxV {:?}, S {k}; expected {n}×{k} and {m}×{k}",
-                path.display(),
-                p.u.dim(),
-                p.sxv.dim()
-            )));
+            return Err(Error::invalid_parameter(
+                "DFMF factors",
+                format!(
+                    "{}: channel {c}: U is {:?}, SxV {:?}, S {k}; expected {n}×{k} and {m}×{k}",
+                    path.display(),
+                    p.u.dim(),
+                    p.sxv.dim()
+                ),
+            ));
         }
         if p.u.iter().chain(p.sxv.iter()).chain(p.s.iter()).any(|v| !v.is_finite()) {
-            return Err(Error::Argument(format!(
-                "{}: channel {c}: factors hold NaN or ∞",
-                path.display()
-            )));
+            return Err(Error::invalid_parameter(
+                "DFMF factors",
+                format!("{}: channel {c}: factors hold NaN or ∞", path.display()),
+            ));
         }
     }
     let scalar = planes::scalar_for(f.planes.iter().flat_map(|p| [p.u.view(), p.sxv.view()]));

@@ -141,20 +141,26 @@ impl PlanarImage {
     /// is encoded to model 11 first.
     pub fn store_texture(&self, btf: &mut Btf, light: usize, view: usize) -> Result<()> {
         if light >= btf.lights().len() || view >= btf.views().len() {
-            return Err(Error::Argument(format!(
-                "pair (light {light}, view {view}) outside the BTF's {}×{} directions",
-                btf.lights().len(),
-                btf.views().len()
-            )));
+            return Err(Error::invalid_parameter(
+                "EXR image",
+                format!(
+                    "pair (light {light}, view {view}) outside the BTF's {}×{} directions",
+                    btf.lights().len(),
+                    btf.views().len()
+                ),
+            ));
         }
         if self.width() != btf.width() || self.height() != btf.height() {
-            return Err(Error::Argument(format!(
-                "a {}×{} image does not fit the {}×{} BTF",
-                self.width(),
-                self.height(),
-                btf.width(),
-                btf.height()
-            )));
+            return Err(Error::invalid_parameter(
+                "EXR image",
+                format!(
+                    "a {}×{} image does not fit the {}×{} BTF",
+                    self.width(),
+                    self.height(),
+                    btf.width(),
+                    btf.height()
+                ),
+            ));
         }
         let model11 = btf.is_model11();
         let wanted: Vec<String> =
@@ -163,10 +169,13 @@ impl PlanarImage {
             .iter()
             .map(|name| {
                 self.channel_index(name).ok_or_else(|| {
-                    Error::Argument(format!(
-                        "the image has channels {:?}, the BTF needs {wanted:?}",
-                        self.channels
-                    ))
+                    Error::invalid_parameter(
+                        "EXR image",
+                        format!(
+                            "the image has channels {:?}, the BTF needs {wanted:?}",
+                            self.channels
+                        ),
+                    )
                 })
             })
             .collect::<Result<_>>()?;
@@ -197,16 +206,22 @@ fn exr_error(path: &Path, e: ::exr::error::Error) -> Error {
 pub fn write_exr_image(path: &Path, image: &PlanarImage, options: &ExrOptions) -> Result<()> {
     let (nc, h, w) = image.data.dim();
     if nc == 0 || w == 0 || h == 0 || nc != image.channels.len() {
-        return Err(Error::Argument(format!(
-            "{}: cannot write a {w}×{h} image with {nc} planes and channels {:?}",
-            path.display(),
-            image.channels
-        )));
+        return Err(Error::invalid_parameter(
+            "EXR image",
+            format!(
+                "{}: cannot write a {w}×{h} image with {nc} planes and channels {:?}",
+                path.display(),
+                image.channels
+            ),
+        ));
     }
     let mut list: SmallVec<[AnyChannel<FlatSamples>; 4]> = SmallVec::new();
     for (c, name) in image.channels.iter().enumerate() {
         let text = Text::new_or_none(name).filter(|_| !name.is_empty()).ok_or_else(|| {
-            Error::Argument(format!("channel name {name:?} cannot be an EXR channel name"))
+            Error::invalid_parameter(
+                "EXR image",
+                format!("channel name {name:?} cannot be an EXR channel name"),
+            )
         })?;
         let plane = image.data.index_axis(ndarray::Axis(0), c);
         let samples = match options.pixel {
@@ -230,15 +245,18 @@ pub fn write_exr_image(path: &Path, image: &PlanarImage, options: &ExrOptions) -
 /// float EXR with channels `R`, `G`, `B`, through [`write_exr_image`].
 ///
 /// # Errors
-/// [`Error::Argument`] if `rgb` does not hold `width·height` pixels; I/O errors.
+/// [`Error::InvalidParameter`] if `rgb` does not hold `width·height` pixels; I/O errors.
 pub fn write_rgb_exr(path: &Path, width: usize, height: usize, rgb: &[[f32; 3]]) -> Result<()> {
     if rgb.len() != width * height {
-        return Err(Error::Argument(format!(
-            "{}: a {width}×{height} picture needs {} pixels, got {}",
-            path.display(),
-            width * height,
-            rgb.len()
-        )));
+        return Err(Error::invalid_parameter(
+            "EXR image",
+            format!(
+                "{}: a {width}×{height} picture needs {} pixels, got {}",
+                path.display(),
+                width * height,
+                rgb.len()
+            ),
+        ));
     }
     let data = Array3::from_shape_fn((3, height, width), |(c, y, x)| rgb[y * width + x][c]);
     let image = PlanarImage { channels: ["R", "G", "B"].map(String::from).to_vec(), data };
@@ -255,11 +273,14 @@ pub fn write_texture_exr(
     options: &ExrOptions,
 ) -> Result<()> {
     if light >= btf.lights().len() || view >= btf.views().len() {
-        return Err(Error::Argument(format!(
-            "pair (light {light}, view {view}) outside the BTF's {}×{} directions",
-            btf.lights().len(),
-            btf.views().len()
-        )));
+        return Err(Error::invalid_parameter(
+            "EXR image",
+            format!(
+                "pair (light {light}, view {view}) outside the BTF's {}×{} directions",
+                btf.lights().len(),
+                btf.views().len()
+            ),
+        ));
     }
     let mut options = options.clone();
     if options.comment.is_none() {
@@ -283,11 +304,10 @@ pub fn write_abrdf_exr(
     options: &ExrOptions,
 ) -> Result<()> {
     if x >= btf.width() || y >= btf.height() {
-        return Err(Error::Argument(format!(
-            "texel ({x}, {y}) outside the {}×{} texture",
-            btf.width(),
-            btf.height()
-        )));
+        return Err(Error::invalid_parameter(
+            "EXR image",
+            format!("texel ({x}, {y}) outside the {}×{} texture", btf.width(), btf.height()),
+        ));
     }
     let mut options = options.clone();
     if options.comment.is_none() {
@@ -384,7 +404,7 @@ pub fn read_texture_exr(
 ) -> Result<()> {
     let image = read_exr_image(path, limits)?;
     image.store_texture(btf, light, view).map_err(|e| match e {
-        Error::Argument(what) => Error::invalid(path, 0, what),
+        Error::InvalidParameter { reason, .. } => Error::invalid(path, 0, reason),
         other => other,
     })
 }
@@ -431,7 +451,7 @@ mod tests {
         )
         .unwrap();
         assert_eq!(read.layer_data.channel_data.pixels, rgb, "f32 EXR is lossless");
-        assert!(matches!(write_rgb_exr(&path, 4, 3, &rgb), Err(Error::Argument(_))));
+        assert!(matches!(write_rgb_exr(&path, 4, 3, &rgb), Err(Error::InvalidParameter { .. })));
     }
 
     #[test]

@@ -262,7 +262,7 @@ fn bad_requests_name_the_file() {
     ];
     for options in bad {
         let err = read_dfmf_factors(&path, &options).unwrap_err();
-        assert!(matches!(err, Error::Argument(_)), "{err}");
+        assert!(matches!(err, Error::InvalidParameter { .. }), "{err}");
         assert!(err.to_string().contains("m.btf"), "{err}");
     }
     // U is 28×12 f32 = 1344 bytes: a 1 KB limit refuses it before allocating.

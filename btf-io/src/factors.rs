@@ -37,7 +37,7 @@ use crate::{ChannelFactors, DfmfFactors, Error, Result};
 ///
 /// # Errors
 /// [`Error::Unsupported`] for a BDI file (not factorised) or a DFMF colour model this crate
-/// does not know; [`Error::Argument`] for `components == Some(0)`, a crop outside the
+/// does not know; [`Error::InvalidParameter`] for `components == Some(0)`, a crop outside the
 /// texture or a bad selection; as [`read`] for malformed files ([`Error::Invalid`] with
 /// the byte offset, non-finite plane values included), [`Error::TooLarge`], [`Error::Io`].
 ///
@@ -55,19 +55,22 @@ pub(crate) fn factors_of<R: Read + Seek>(
     options: &ReadOptions,
 ) -> Result<DfmfFactors> {
     if options.components == Some(0) {
-        return Err(Error::Argument(format!(
-            "{}: at least one component must be read",
-            input.path().display()
-        )));
+        return Err(Error::invalid_parameter(
+            "read options",
+            format!("{}: at least one component must be read", input.path().display()),
+        ));
     }
     let limits = &options.limits;
     let c = parsed.common();
     let crop = options.crop.unwrap_or(Crop::full(c.width, c.height));
-    crop.check(c.width, c.height)
-        .map_err(|e| Error::Argument(format!("{}: {e}", input.path().display())))?;
+    crop.check(c.width, c.height).map_err(|e| {
+        Error::invalid_parameter("read options", format!("{}: {e}", input.path().display()))
+    })?;
     let sel =
         Selection::new(&c.lights, &c.views, options.lights.as_deref(), options.views.as_deref())
-            .map_err(|e| Error::Argument(format!("{}: {e}", input.path().display())))?;
+            .map_err(|e| {
+                Error::invalid_parameter("read options", format!("{}: {e}", input.path().display()))
+            })?;
     let (color_model, planes) = match parsed {
         Parsed::Bdi(_) => {
             return Err(Error::Unsupported {

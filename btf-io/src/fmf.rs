@@ -179,10 +179,10 @@ pub(crate) fn write(
     let (nc, n, m) = (btf.channel_count(), btf.pairs(), btf.texels());
     let rows = n * nc;
     if u32::try_from(rows).is_err() {
-        return Err(Error::Argument(format!(
-            "{}: {rows} rows do not fit FMF's 32-bit field",
-            path.display()
-        )));
+        return Err(Error::invalid_parameter(
+            "FMF",
+            format!("{}: {rows} rows do not fit FMF's 32-bit field", path.display()),
+        ));
     }
     let mut a = Array2::<f32>::zeros((rows, m).f());
     for t in 0..m {

@@ -306,7 +306,10 @@ fn read_input<R: Read + Seek>(
     progress: &dyn Progress,
 ) -> Result<Btf> {
     if options.components == Some(0) {
-        return Err(Error::Argument("at least one component must be read".into()));
+        return Err(Error::invalid_parameter(
+            "read options",
+            "at least one component must be read",
+        ));
     }
     let limits = &options.limits;
     let parsed = parse(input, limits)?;
@@ -373,7 +376,10 @@ pub fn write_with(
     progress: &dyn Progress,
 ) -> Result<()> {
     if options.components == Some(0) {
-        return Err(Error::Argument("at least one component must be written".into()));
+        return Err(Error::invalid_parameter(
+            "read options",
+            "at least one component must be written",
+        ));
     }
     match options.format {
         Format::Bdi => bdi::write(path, btf, progress),

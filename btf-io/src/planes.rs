@@ -303,7 +303,9 @@ const SVD_SEED: u64 = 0x5EED_B7F0;
 pub(crate) fn truncated_svd(a: ArrayView2<'_, f32>, k: usize, what: &str) -> Result<Truncated> {
     let (n, m) = a.dim();
     let r = n.min(m);
-    let map = |e: btf_linalg::Error| Error::Argument(format!("{what}: cannot factorise: {e}"));
+    let map = |e: btf_linalg::Error| {
+        Error::invalid_parameter("factorisation", format!("{what}: cannot factorise: {e}"))
+    };
     let svd = if r <= EXACT_SVD_BELOW || 4 * k >= r {
         log::debug!("{what}: exact thin SVD of {n}×{m}, keeping {k}");
         btf_linalg::thin_svd(a).map_err(map)?

@@ -32,7 +32,7 @@ impl PngColor {
 /// 8-bit PNG, atomically.
 ///
 /// # Errors
-/// [`Error::Argument`] if the buffer does not hold `width·height` pixels or a side is 0;
+/// [`Error::InvalidParameter`] if the buffer does not hold `width·height` pixels or a side is 0;
 /// [`Error::Io`] if encoding or writing fails.
 pub fn write_png(
     path: &Path,
@@ -43,11 +43,14 @@ pub fn write_png(
 ) -> Result<()> {
     let expected = width as usize * height as usize * color.channels();
     if width == 0 || height == 0 || pixels.len() != expected {
-        return Err(Error::Argument(format!(
-            "{}: a {width}×{height} {color:?} PNG needs {expected} bytes, got {}",
-            path.display(),
-            pixels.len()
-        )));
+        return Err(Error::invalid_parameter(
+            "PNG image",
+            format!(
+                "{}: a {width}×{height} {color:?} PNG needs {expected} bytes, got {}",
+                path.display(),
+                pixels.len()
+            ),
+        ));
     }
     let kind = match color {
         PngColor::Gray => image::ExtendedColorType::L8,
@@ -101,8 +104,14 @@ mod tests {
     fn a_buffer_of_the_wrong_size_is_refused() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("a.png");
-        assert!(matches!(write_png(&path, 2, 2, PngColor::Rgb, &[0; 11]), Err(Error::Argument(_))));
-        assert!(matches!(write_png(&path, 0, 2, PngColor::Gray, &[]), Err(Error::Argument(_))));
+        assert!(matches!(
+            write_png(&path, 2, 2, PngColor::Rgb, &[0; 11]),
+            Err(Error::InvalidParameter { .. })
+        ));
+        assert!(matches!(
+            write_png(&path, 0, 2, PngColor::Gray, &[]),
+            Err(Error::InvalidParameter { .. })
+        ));
         assert!(!path.exists());
     }
 }

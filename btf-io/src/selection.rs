@@ -29,10 +29,13 @@ impl Crop {
         if inside(self.x, self.width, width) && inside(self.y, self.height, height) {
             Ok(())
         } else {
-            Err(Error::Argument(format!(
-                "crop {},{},{},{} lies outside the {width}×{height} texture",
-                self.x, self.y, self.width, self.height
-            )))
+            Err(Error::invalid_parameter(
+                "selection",
+                format!(
+                    "crop {},{},{},{} lies outside the {width}×{height} texture",
+                    self.x, self.y, self.width, self.height
+                ),
+            ))
         }
     }
 }
@@ -58,13 +61,18 @@ impl Selection {
         let pick = |s: &Sampling, idx: Option<&[usize]>, what: &str| -> Result<Sampling> {
             match idx {
                 None => Ok(s.clone()),
-                Some([]) => Err(Error::Argument(format!("an empty {what} selection"))),
+                Some([]) => {
+                    Err(Error::invalid_parameter("selection", format!("an empty {what} selection")))
+                }
                 Some(idx) => {
                     if let Some(&bad) = idx.iter().find(|&&i| i >= s.len()) {
-                        return Err(Error::Argument(format!(
-                            "{what} index {bad} is out of range (the file has {} {what}s)",
-                            s.len()
-                        )));
+                        return Err(Error::invalid_parameter(
+                            "selection",
+                            format!(
+                                "{what} index {bad} is out of range (the file has {} {what}s)",
+                                s.len()
+                            ),
+                        ));
                     }
                     let dirs = idx.iter().map(|&i| s.direction(i)).collect();
                     Ok(Sampling::new(format!("{} (selected)", s.name()), dirs))

@@ -89,7 +89,7 @@ fn bdi_crop_on_read_equals_crop_after_read() {
     }
     let err = read(&path, &opts(Some(Crop { x: 5, y: 0, width: 5, height: 1 }), None, false))
         .unwrap_err();
-    assert!(matches!(err, btf_io::Error::Argument(_)), "{err}");
+    assert!(matches!(err, btf_io::Error::InvalidParameter { .. }), "{err}");
 }
 
 /// Offsets of a BDI written by this crate, from docs/formats.md §7.
@@ -185,7 +185,10 @@ fn bdi_refuses_values_beyond_f16() {
     let dir = tmp();
     let path = dir.path().join("big.bdi");
     let err = write(&path, &btf, &WriteOptions::new(Format::Bdi)).unwrap_err();
-    assert!(matches!(err, btf_io::Error::Argument(ref m) if m.contains("f16")), "{err}");
+    assert!(
+        matches!(err, btf_io::Error::InvalidParameter { ref reason, .. } if reason.contains("f16")),
+        "{err}"
+    );
     assert!(!path.exists());
 }
 
@@ -672,6 +675,6 @@ fn direction_selection_equals_picking_from_the_full_read() {
             }
         }
         let bad = ReadOptions { lights: Some(vec![7]), ..ReadOptions::default() };
-        assert!(matches!(read(path, &bad), Err(btf_io::Error::Argument(_))));
+        assert!(matches!(read(path, &bad), Err(btf_io::Error::InvalidParameter { .. })));
     }
 }

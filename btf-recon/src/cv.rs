@@ -58,19 +58,28 @@ impl CrossValidation {
     /// [`Error::InvalidParameter`] naming the offending field.
     pub fn check(&self, pairs: usize) -> Result<()> {
         if self.folds < 2 || pairs < 2 {
-            return Err(Error::InvalidParameter(format!(
-                "cross-validation needs at least 2 folds and 2 measured pairs, got {} folds and {pairs} pairs",
-                self.folds
-            )));
+            return Err(Error::invalid_parameter(
+                "cross-validation",
+                format!(
+                    "cross-validation needs at least 2 folds and 2 measured pairs, got {} folds and {pairs} pairs",
+                    self.folds
+                ),
+            ));
         }
         if self.lambdas.is_empty() || self.lambdas.iter().any(|l| !(l.is_finite() && *l > 0.0)) {
-            return Err(Error::InvalidParameter(format!(
-                "cross-validation needs at least one ridge weight, each finite and > 0: {:?}",
-                self.lambdas
-            )));
+            return Err(Error::invalid_parameter(
+                "cross-validation",
+                format!(
+                    "cross-validation needs at least one ridge weight, each finite and > 0: {:?}",
+                    self.lambdas
+                ),
+            ));
         }
         if self.max_columns == 0 {
-            return Err(Error::InvalidParameter("cross-validation max_columns must be ≥ 1".into()));
+            return Err(Error::invalid_parameter(
+                "cross-validation",
+                "cross-validation max_columns must be ≥ 1",
+            ));
         }
         Ok(())
     }
@@ -154,8 +163,9 @@ pub(crate) fn residuals(
 ) -> Result<CvReport> {
     params.check(ns)?;
     if scale == 0.0 {
-        return Err(Error::InvalidParameter(
-            "ridge: MUΣ is zero (the basis vanishes at every measured pair)".into(),
+        return Err(Error::invalid_parameter(
+            "cross-validation",
+            "ridge: MUΣ is zero (the basis vanishes at every measured pair)",
         ));
     }
     let mut b = gather_columns(grid, measured, ns, params.max_columns);
@@ -280,7 +290,10 @@ pub fn choose_model(
     params: &CrossValidation,
 ) -> Result<ModelChoice> {
     if candidates.is_empty() {
-        return Err(Error::InvalidParameter("no candidate models to choose from".into()));
+        return Err(Error::invalid_parameter(
+            "cross-validation",
+            "no candidate models to choose from",
+        ));
     }
     let mut scores = Vec::with_capacity(candidates.len());
     let mut lambdas = Vec::with_capacity(candidates.len());

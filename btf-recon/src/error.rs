@@ -123,9 +123,14 @@ pub enum Error {
     /// Data that do not fit together (samplings, channels, sizes), with what differs.
     #[error("{0}")]
     Mismatch(String),
-    /// A parameter outside its valid range, with the offending value.
-    #[error("invalid parameter: {0}")]
-    InvalidParameter(String),
+    /// A parameter outside its valid range: which one, and why (with the offending value).
+    #[error("{what}: invalid parameter: {reason}")]
+    InvalidParameter {
+        /// The parameter, or the operation it belongs to.
+        what: &'static str,
+        /// What is wrong, with the offending value.
+        reason: String,
+    },
     /// The caller's progress sink asked to stop.
     #[error("cancelled")]
     Cancelled,
@@ -141,6 +146,13 @@ pub enum Error {
     /// From the linear-algebra crate.
     #[error(transparent)]
     Linalg(#[from] btf_linalg::Error),
+}
+
+impl Error {
+    /// An [`Error::InvalidParameter`].
+    pub fn invalid_parameter(what: &'static str, reason: impl Into<String>) -> Self {
+        Error::InvalidParameter { what, reason: reason.into() }
+    }
 }
 
 /// `Result` with this crate's [`Error`].

@@ -49,12 +49,15 @@ pub fn reconstruct_factored(
 ) -> Result<(DfmfFactors, ReconReport)> {
     check_models(models, measurement.lights(), measurement.views())?;
     if let Some(m) = models.iter().find(|m| m.kind().patch() != 1) {
-        return Err(Error::InvalidParameter(format!(
-            "a factored reconstruction needs ABRDF models; the {} model has {p}×{p} \
+        return Err(Error::invalid_parameter(
+            "factored reconstruction",
+            format!(
+                "a factored reconstruction needs ABRDF models; the {} model has {p}×{p} \
              patches, whose overlapping reconstructions share no basis of directions",
-            m.channel().name(),
-            p = m.kind().patch()
-        )));
+                m.channel().name(),
+                p = m.kind().patch()
+            ),
+        ));
     }
     let meas = &*in_model11(measurement)?;
     let (w, h, m) = (meas.width(), meas.height(), meas.texels());
@@ -179,11 +182,14 @@ fn guard_texels(
     }
     let kept = m - flagged.len();
     if kept == 0 {
-        return Err(Error::InvalidParameter(format!(
-            "the guard's {} bounds [{lo}, {hi}] hold no texel of the reconstruction, so there \
+        return Err(Error::invalid_parameter(
+            "factored reconstruction",
+            format!(
+                "the guard's {} bounds [{lo}, {hi}] hold no texel of the reconstruction, so there \
              is no reference to pull the others towards; reconstruct with the guard off",
-            model.channel().name()
-        )));
+                model.channel().name()
+            ),
+        ));
     }
     let reference: Array1<f32> = sum.iter().map(|s| (s / kept as f64) as f32).collect();
     let rho = evaluate(model, reference.view().insert_axis(ndarray::Axis(1)));

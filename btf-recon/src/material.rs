@@ -130,10 +130,13 @@ pub fn reconstruct_model11_rows(
     check_models(models, measurement.lights(), measurement.views())?;
     let (w, h) = (measurement.width(), measurement.height());
     if rows.is_empty() || rows.end > h {
-        return Err(Error::InvalidParameter(format!(
-            "texel rows {}..{} are not a band of a texture of {h} rows",
-            rows.start, rows.end
-        )));
+        return Err(Error::invalid_parameter(
+            "reconstruction",
+            format!(
+                "texel rows {}..{} are not a band of a texture of {h} rows",
+                rows.start, rows.end
+            ),
+        ));
     }
     let meas = &*in_model11(measurement)?;
     let band = rows.len();

@@ -22,7 +22,7 @@ pub(crate) fn pair_rows(model: &dyn LinearModel, pairs: &[(usize, usize)]) -> Re
         rows.push(r);
     }
     if rows.is_empty() {
-        return Err(Error::InvalidParameter("the sample set is empty".into()));
+        return Err(Error::invalid_parameter("measured pairs", "the sample set is empty"));
     }
     Ok(rows)
 }

@@ -119,9 +119,10 @@ impl<'m> Reconstructor<'m> {
         let (nr, k) = mu.dim();
         let rcond = rcond.unwrap_or_else(|| default_rcond(nr, k));
         if !(rcond.is_finite() && rcond >= 0.0) {
-            return Err(Error::InvalidParameter(format!(
-                "rcond must be finite and ≥ 0, got {rcond}"
-            )));
+            return Err(Error::invalid_parameter(
+                "solver",
+                format!("rcond must be finite and ≥ 0, got {rcond}"),
+            ));
         }
         let svd = btf_linalg::thin_svd(mu.view())?;
         let smax = svd.s.first().copied().unwrap_or(0.0);
@@ -235,8 +236,9 @@ impl<'m> Reconstructor<'m> {
         let (nr, k) = (svd.u.nrows(), svd.v.nrows());
         let smax = svd.s.first().copied().unwrap_or(0.0);
         if smax == 0.0 {
-            return Err(Error::InvalidParameter(
-                "ridge: MUΣ is zero (the basis vanishes at every measured pair)".into(),
+            return Err(Error::invalid_parameter(
+                "solver",
+                "ridge: MUΣ is zero (the basis vanishes at every measured pair)",
             ));
         }
         let lambda = relative_lambda * smax * smax;
@@ -290,8 +292,9 @@ impl<'m> Reconstructor<'m> {
             }
             Solver::RidgeCv(cv) => {
                 let (data, w, h) = measured.ok_or_else(|| {
-                    Error::InvalidParameter(
-                        "cross-validated ridge needs the measured values".into(),
+                    Error::invalid_parameter(
+                        "solver",
+                        "cross-validated ridge needs the measured values",
                     )
                 })?;
                 let (me, report) = Self::ridge_cv(model, pairs, data, w, h, cv)?;
@@ -506,9 +509,10 @@ fn check_lambda(l: f64) -> Result<()> {
     if l.is_finite() && l > 0.0 {
         Ok(())
     } else {
-        Err(Error::InvalidParameter(format!(
-            "the relative ridge weight must be finite and > 0, got {l}"
-        )))
+        Err(Error::invalid_parameter(
+            "solver",
+            format!("the relative ridge weight must be finite and > 0, got {l}"),
+        ))
     }
 }
 
@@ -523,8 +527,9 @@ fn prior_scale(model: &dyn LinearModel) -> Result<Vec<f64>> {
         )));
     }
     if s.iter().all(|&v| v == 0.0 || !v.is_finite()) {
-        return Err(Error::InvalidParameter(
-            "ridge needs the model's singular values; they are all zero".into(),
+        return Err(Error::invalid_parameter(
+            "solver",
+            "ridge needs the model's singular values; they are all zero",
         ));
     }
     Ok(s)

@@ -39,10 +39,13 @@ const CHUNK_VALUES: usize = 1 << 20;
 /// [`Error::InvalidParameter`] unless `1 ≤ count ≤ height` and `index < count`.
 pub fn tile_rows(height: usize, index: usize, count: usize) -> Result<Range<usize>> {
     if count == 0 || count > height || index >= count {
-        return Err(Error::InvalidParameter(format!(
-            "tile {index} of {count} on a texture of {height} rows: the tile count must be \
+        return Err(Error::invalid_parameter(
+            "tile",
+            format!(
+                "tile {index} of {count} on a texture of {height} rows: the tile count must be \
              between 1 and the number of rows, and the index below the count"
-        )));
+            ),
+        ));
     }
     let bound = |i: usize| (i as u128 * height as u128 / count as u128) as usize;
     Ok(bound(index)..bound(index + 1))
@@ -257,7 +260,7 @@ pub struct Assembled {
 /// [`Error::Cancelled`]; [`Error::Io`].
 pub fn assemble(paths: &[PathBuf], limits: &Limits, progress: &dyn Progress) -> Result<Assembled> {
     let Some(first_path) = paths.first() else {
-        return Err(Error::InvalidParameter("no tiles to assemble".into()));
+        return Err(Error::invalid_parameter("tile", "no tiles to assemble"));
     };
     let headers: Vec<TileHeader> =
         paths.iter().map(|p| ReconTile::read_header(p, limits)).collect::<Result<_>>()?;

@@ -365,7 +365,7 @@ fn too_few_or_badly_placed_pairs_say_how_many_are_needed() {
     assert!(matches!(err, Error::RankDeficient { rank: 0, .. }), "{err}");
     assert!(err.to_string().contains("badly placed"), "{err}");
     // Ridge cannot help either: MUΣ is zero, which it reports instead of returning zeros.
-    assert!(matches!(Reconstructor::ridge(&m, &pairs, 1e-3), Err(Error::InvalidParameter(_))));
+    assert!(matches!(Reconstructor::ridge(&m, &pairs, 1e-3), Err(Error::InvalidParameter { .. })));
     assert!(matches!(
         Reconstructor::pseudo_inverse(&m, &[(0, 0), (0, 0)], None),
         Err(Error::DuplicatePair { .. })
@@ -705,7 +705,7 @@ fn bands_are_bit_identical_to_the_whole() {
     let refs: ChannelModels<'_> = [&models[0], &models[1], &models[2]];
     for bad in [0..0, 3..10, 9..9] {
         let err = reconstruct_material_rows(&refs, &meas, bad.clone(), &raw(), &NoProgress);
-        assert!(matches!(err, Err(Error::InvalidParameter(_))), "{bad:?}: {err:?}");
+        assert!(matches!(err, Err(Error::InvalidParameter { .. })), "{bad:?}: {err:?}");
     }
 }
 

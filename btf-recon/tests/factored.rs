@@ -189,6 +189,6 @@ fn abtf_models_are_refused() {
     let refs: ChannelModels<'_> = [&m[0], &m[1], &m[2]];
     let err = reconstruct_factored(&refs, &measurement(), &ReconParams::default(), &NoProgress)
         .unwrap_err();
-    assert!(matches!(err, Error::InvalidParameter(_)), "{err}");
+    assert!(matches!(err, Error::InvalidParameter { .. }), "{err}");
     assert!(err.to_string().contains("ABRDF"), "{err}");
 }

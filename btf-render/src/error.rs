@@ -16,12 +16,24 @@ pub enum Error {
         /// What is wrong.
         what: String,
     },
-    /// Scene parameters out of range.
-    #[error("invalid scene: {0}")]
-    Scene(String),
-    /// The caller's [`btf_core::Progress`] asked to stop.
-    #[error("rendering was cancelled")]
+    /// A parameter outside its valid range: which one, and why (with the offending value).
+    #[error("{what}: invalid parameter: {reason}")]
+    InvalidParameter {
+        /// The parameter, or the operation it belongs to.
+        what: &'static str,
+        /// What is wrong, with the offending value.
+        reason: String,
+    },
+    /// The caller's progress sink asked to stop.
+    #[error("cancelled")]
     Cancelled,
+}
+
+impl Error {
+    /// An [`Error::InvalidParameter`].
+    pub fn invalid_parameter(what: &'static str, reason: impl Into<String>) -> Self {
+        Error::InvalidParameter { what, reason: reason.into() }
+    }
 }
 
 /// Result type of `btf-render`.

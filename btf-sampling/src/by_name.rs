@@ -16,7 +16,7 @@ pub const STRATEGY_NAMES: [&str; 6] =
 /// subsets), `greedy` (greedy growth + refinement), `random`.
 ///
 /// # Errors
-/// [`Error::Parameter`] for an unknown name or a grid size outside `1..=64`.
+/// [`Error::InvalidParameter`] for an unknown name or a grid size outside `1..=64`.
 pub fn strategy_by_name(
     name: &str,
     params: &StrategyParams,
@@ -32,10 +32,13 @@ pub fn strategy_by_name(
             match grid {
                 Some(g) if (1..=64).contains(&g) => Box::new(ParabolicMap::new(g)),
                 _ => {
-                    return Err(Error::Parameter(format!(
-                        "unknown strategy {name:?}; known: {} (pmapN for any grid N in 1..=64)",
-                        STRATEGY_NAMES.join(", ")
-                    )));
+                    return Err(Error::invalid_parameter(
+                        "strategy",
+                        format!(
+                            "unknown strategy {name:?}; known: {} (pmapN for any grid N in 1..=64)",
+                            STRATEGY_NAMES.join(", ")
+                        ),
+                    ));
                 }
             }
         }

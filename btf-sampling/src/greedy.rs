@@ -120,7 +120,7 @@ fn grow(rows: &PairRows, ns: usize, progress: &dyn Progress) -> Result<(Vec<usiz
             *l -= d;
         }
         if progress.advance(1) == Flow::Stop {
-            return Err(crate::Error::Stopped("greedy growth".into()));
+            return Err(crate::Error::Cancelled);
         }
     }
     progress.finish();

@@ -100,7 +100,7 @@ impl SampleSet {
     /// Checks that every index is inside the sampling and no pair repeats.
     ///
     /// # Errors
-    /// [`Error::Parameter`] naming the first offending pair.
+    /// [`Error::InvalidParameter`] naming the first offending pair.
     pub fn validate(&self) -> Result<()> {
         self.pair_set().map(|_| ())
     }
@@ -108,10 +108,10 @@ impl SampleSet {
     /// The pairs as a validated [`PairSet`] (see [`SampleSet::validate`]).
     ///
     /// # Errors
-    /// [`Error::Parameter`] naming the first offending pair.
+    /// [`Error::InvalidParameter`] naming the first offending pair.
     pub fn pair_set(&self) -> Result<PairSet> {
         PairSet::new(self.pairs.iter().copied(), self.light_count, self.view_count)
-            .map_err(|e| Error::Parameter(e.to_string()))
+            .map_err(|e| Error::invalid_parameter("sample set", e.to_string()))
     }
 }
 
@@ -207,7 +207,7 @@ impl SampleSetFile {
     /// The file form of `set`, chosen for `model` (known to the caller as `model_name`).
     ///
     /// # Errors
-    /// [`Error::Parameter`] if the set does not fit the model's samplings.
+    /// [`Error::InvalidParameter`] if the set does not fit the model's samplings.
     pub fn new(
         set: &SampleSet,
         model: &dyn LinearModel,
@@ -217,13 +217,16 @@ impl SampleSetFile {
         set.validate()?;
         let (lights, views) = (model.lights(), model.views());
         if set.light_count != lights.len() || set.view_count != views.len() {
-            return Err(Error::Parameter(format!(
-                "the set indexes a {}×{} sampling, the model has {}×{}",
-                set.light_count,
-                set.view_count,
-                lights.len(),
-                views.len()
-            )));
+            return Err(Error::invalid_parameter(
+                "sample set",
+                format!(
+                    "the set indexes a {}×{} sampling, the model has {}×{}",
+                    set.light_count,
+                    set.view_count,
+                    lights.len(),
+                    views.len()
+                ),
+            ));
         }
         Ok(SampleSetFile {
             format: Self::FORMAT.to_string(),
@@ -249,7 +252,7 @@ impl SampleSetFile {
     /// The sample set this file holds (validated).
     ///
     /// # Errors
-    /// [`Error::Parameter`] for out-of-range or repeated pairs.
+    /// [`Error::InvalidParameter`] for out-of-range or repeated pairs.
     pub fn sample_set(&self) -> Result<SampleSet> {
         let set = SampleSet::new(
             self.pairs.iter().map(|p| (p[0], p[1])).collect(),

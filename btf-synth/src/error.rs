@@ -2,9 +2,14 @@
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// A material specification, map or option that cannot be rendered (what is wrong).
-    #[error("invalid material: {0}")]
-    Spec(String),
+    /// A parameter outside its valid range: which one, and why (with the offending value).
+    #[error("{what}: invalid parameter: {reason}")]
+    InvalidParameter {
+        /// The parameter, or the operation it belongs to.
+        what: &'static str,
+        /// What is wrong, with the offending value.
+        reason: String,
+    },
     /// An unknown class id.
     #[error("unknown material class {given:?} (known: {known})")]
     UnknownClass {
@@ -27,6 +32,13 @@ pub enum Error {
     /// Allocating or building the BTF failed (size limits).
     #[error(transparent)]
     Io(#[from] btf_core::Error),
+}
+
+impl Error {
+    /// An [`Error::InvalidParameter`].
+    pub fn invalid_parameter(what: &'static str, reason: impl Into<String>) -> Self {
+        Error::InvalidParameter { what, reason: reason.into() }
+    }
 }
 
 /// Result type of `btf-synth`.

@@ -62,7 +62,10 @@ pub fn generate(
 ) -> Result<Btf> {
     spec.validate()?;
     if options.subsamples == 0 || options.subsamples > 8 {
-        return Err(Error::Spec(format!("subsamples must be 1 to 8, got {}", options.subsamples)));
+        return Err(Error::invalid_parameter(
+            "material",
+            format!("subsamples must be 1 to 8, got {}", options.subsamples),
+        ));
     }
     let maps = material_maps(spec, options.subsamples)?;
     let mut opts = *options;

@@ -23,19 +23,25 @@ impl HeightField {
     /// A height field from grid values (row-major, `ny` rows of `nx`), in texel units.
     pub fn new(period_x: usize, period_y: usize, res: usize, data: Vec<f32>) -> Result<Self> {
         if period_x == 0 || period_y == 0 || res == 0 {
-            return Err(Error::Spec(format!(
-                "a height field needs a non-empty tile (got {period_x}×{period_y} texels at {res} samples per texel)"
-            )));
+            return Err(Error::invalid_parameter(
+                "material map",
+                format!(
+                    "a height field needs a non-empty tile (got {period_x}×{period_y} texels at {res} samples per texel)"
+                ),
+            ));
         }
         let (nx, ny) = (period_x * res, period_y * res);
         if data.len() != nx * ny {
-            return Err(Error::Spec(format!(
-                "height field of {nx}×{ny} samples given {} values",
-                data.len()
-            )));
+            return Err(Error::invalid_parameter(
+                "material map",
+                format!("height field of {nx}×{ny} samples given {} values", data.len()),
+            ));
         }
         if let Some(bad) = data.iter().position(|h| !h.is_finite()) {
-            return Err(Error::Spec(format!("height field value {bad} is not finite")));
+            return Err(Error::invalid_parameter(
+                "material map",
+                format!("height field value {bad} is not finite"),
+            ));
         }
         Ok(HeightField { nx, ny, res, data })
     }
@@ -230,11 +236,14 @@ impl MaterialMaps {
     /// Checks that the maps fit together and hold physical values.
     pub fn validate(&self) -> Result<()> {
         if self.surface.len() != self.height.data().len() {
-            return Err(Error::Spec(format!(
-                "{} surface points for a height field of {} samples",
-                self.surface.len(),
-                self.height.data().len()
-            )));
+            return Err(Error::invalid_parameter(
+                "material map",
+                format!(
+                    "{} surface points for a height field of {} samples",
+                    self.surface.len(),
+                    self.height.data().len()
+                ),
+            ));
         }
         for (i, s) in self.surface.iter().enumerate() {
             let ok = s
@@ -249,9 +258,10 @@ impl MaterialMaps {
                 && s.coat[1] >= 1e-3
                 && s.tangent.is_finite();
             if !ok {
-                return Err(Error::Spec(format!(
-                    "surface point {i} has unphysical reflectance {s:?}"
-                )));
+                return Err(Error::invalid_parameter(
+                    "material map",
+                    format!("surface point {i} has unphysical reflectance {s:?}"),
+                ));
             }
         }
         Ok(())

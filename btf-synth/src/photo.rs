@@ -87,10 +87,13 @@ impl PhotoTile {
     pub fn new(p: &Photo, x0: usize, y0: usize, q: usize, overlap: usize) -> Result<Self> {
         let span = q + overlap;
         if q == 0 || x0 + span > p.width || y0 + span > p.height {
-            return Err(Error::Spec(format!(
-                "photo tile of {q}+{overlap} pixels at ({x0}, {y0}) does not fit a {}×{} photo",
-                p.width, p.height
-            )));
+            return Err(Error::invalid_parameter(
+                "photograph",
+                format!(
+                    "photo tile of {q}+{overlap} pixels at ({x0}, {y0}) does not fit a {}×{} photo",
+                    p.width, p.height
+                ),
+            ));
         }
         let mean = p.data.iter().sum::<f32>() / p.data.len() as f32;
         let get = |x: usize, y: usize| p.data[(y0 + y) * p.width + x0 + x];

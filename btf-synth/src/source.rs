@@ -119,7 +119,10 @@ impl MaterialSource for ClassSource {
         generate(&spec, &self.lights, &self.views, &self.options, &NoProgress).map_err(
             |e| match e {
                 crate::Error::Io(e) => e,
-                other => btf_core::Error::Argument(format!("{}: {other}", spec.name())),
+                other => btf_core::Error::invalid_parameter(
+                    "material selection",
+                    format!("{}: {other}", spec.name()),
+                ),
             },
         )
     }

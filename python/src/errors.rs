@@ -49,7 +49,9 @@ impl ToPyErr for btf_io::Error {
             | btf_io::Error::Unsupported { .. }
             | btf_io::Error::Refused { .. } => os_error(message, None),
             btf_io::Error::TooLarge { .. } => PyMemoryError::new_err(message),
-            btf_io::Error::Argument(_) | btf_io::Error::Color(_) => PyValueError::new_err(message),
+            btf_io::Error::InvalidParameter { .. } | btf_io::Error::Color(_) => {
+                PyValueError::new_err(message)
+            }
             _ => PyRuntimeError::new_err(message),
         }
     }
@@ -73,10 +75,9 @@ impl ToPyErr for btf_sampling::Error {
         match self {
             btf_sampling::Error::Io(e) => e.to_py_err(),
             e @ btf_sampling::Error::File { .. } => os_error(e.to_string(), None),
-            e @ (btf_sampling::Error::Infeasible(_) | btf_sampling::Error::Parameter(_)) => {
-                PyValueError::new_err(e.to_string())
-            }
-            e @ btf_sampling::Error::Stopped(_) => PyKeyboardInterrupt::new_err(e.to_string()),
+            e @ (btf_sampling::Error::Infeasible(_)
+            | btf_sampling::Error::InvalidParameter { .. }) => PyValueError::new_err(e.to_string()),
+            e @ btf_sampling::Error::Cancelled => PyKeyboardInterrupt::new_err(e.to_string()),
             e => PyRuntimeError::new_err(e.to_string()),
         }
     }
@@ -99,7 +100,7 @@ impl ToPyErr for btf_recon::Error {
             | E::AmbiguousImages { .. }
             | E::TextureTooSmall { .. }
             | E::Mismatch(_)
-            | E::InvalidParameter(_)) => PyValueError::new_err(e.to_string()),
+            | E::InvalidParameter { .. }) => PyValueError::new_err(e.to_string()),
             e => PyRuntimeError::new_err(e.to_string()),
         }
     }
@@ -109,9 +110,8 @@ impl ToPyErr for btf_synth::Error {
     fn to_py_err(self) -> PyErr {
         match self {
             btf_synth::Error::Io(e) => e.to_py_err(),
-            e @ (btf_synth::Error::Spec(_) | btf_synth::Error::UnknownClass { .. }) => {
-                PyValueError::new_err(e.to_string())
-            }
+            e @ (btf_synth::Error::InvalidParameter { .. }
+            | btf_synth::Error::UnknownClass { .. }) => PyValueError::new_err(e.to_string()),
             e @ btf_synth::Error::Cancelled => PyKeyboardInterrupt::new_err(e.to_string()),
             e => PyRuntimeError::new_err(e.to_string()),
         }

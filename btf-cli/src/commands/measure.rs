@@ -3,7 +3,8 @@
 
 use std::path::PathBuf;
 
-use btf_io::{ExrDirOptions, ExrPixel};
+use anyhow::Context;
+use btf_io::{BtfSummary, ExrDirOptions, ExrPixel, Limits, ReadOptions};
 use btf_recon::{Measurement, Noise};
 use btf_sampling::SampleSetFile;
 
@@ -61,19 +62,33 @@ pub fn parse_noise(s: &str) -> Result<(f64, f64), String> {
 /// Runs `btf measure`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let bars = Bars::new();
-    let mut btf = super::read_full(&args.full, &bars)?;
-    if btf.is_model11() {
-        btf.decode_model11()?;
-    }
+    let summary = btf_io::inspect_any(&args.full)
+        .with_context(|| format!("reading {}", args.full.display()))?;
     let file = SampleSetFile::read(&args.samples)?;
     let set = file.sample_set_on(
         &args.samples,
-        btf.lights(),
-        btf.views(),
+        &summary.lights,
+        &summary.views,
         &args.full.display().to_string(),
     )?;
     let noise = args.noise.map(|(shot, read)| Noise { shot, read, seed: args.seed });
-    let measurement = Measurement::simulate(&btf, &set.pairs, noise.as_ref())?;
+    let whole = 4
+        * summary.channels.len() as u64
+        * (summary.width * summary.height) as u64
+        * (summary.lights.len() * summary.views.len()) as u64;
+    let measurement = if whole <= Limits::default().max_bytes {
+        let mut btf = super::read_full(&args.full, &bars)?;
+        if btf.is_model11() {
+            btf.decode_model11()?;
+        }
+        Measurement::simulate(&btf, &set.pairs, noise.as_ref())?
+    } else {
+        let mut m = measure_by_view(&args.full, &summary, &set.pairs, &bars)?;
+        if let Some(n) = &noise {
+            m.add_noise(n)?;
+        }
+        m
+    };
     let mut parameters = serde_json::Map::new();
     parameters.insert("source".into(), args.full.display().to_string().into());
     parameters.insert("samples".into(), args.samples.display().to_string().into());
@@ -116,4 +131,86 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         ),
         value,
     )
+}
+
+/// The measurement of a material too large to read whole: one read per measured view,
+/// of only the lights measured with it (a DFMF file forms just those rows of its product).
+fn measure_by_view(
+    path: &std::path::Path,
+    summary: &BtfSummary,
+    pairs: &[(usize, usize)],
+    progress: &Bars,
+) -> anyhow::Result<Measurement> {
+    let mut by_view: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+    for (s, &(_, v)) in pairs.iter().enumerate() {
+        by_view.entry(v).or_default().push(s);
+    }
+    let (m, ns, nc) = (summary.width * summary.height, pairs.len(), summary.channels.len());
+    let mut data =
+        Limits::default().try_filled("the measured values", (nc * m * ns) as u128, 0.0)?;
+    let mut channels = summary.channels.clone();
+    log::info!("{}: reading the {} measured views one at a time", path.display(), by_view.len());
+    for (&v, samples) in &by_view {
+        let lights: Vec<usize> = samples.iter().map(|&s| pairs[s].0).collect();
+        let options =
+            ReadOptions { lights: Some(lights), views: Some(vec![v]), ..ReadOptions::default() };
+        let mut part = btf_io::read_any(path, &options, progress)
+            .with_context(|| format!("reading {} at view {v}", path.display()))?;
+        if part.is_model11() {
+            part.decode_model11()?;
+        }
+        // The part's pair i is the i-th light of this view: sample samples[i].
+        let n = part.pairs();
+        channels = part.channel_names().to_vec();
+        for c in 0..nc {
+            let src = &part.data()[c * m * n..(c + 1) * m * n];
+            let dst = &mut data[c * m * ns..(c + 1) * m * ns];
+            for t in 0..m {
+                for (i, &s) in samples.iter().enumerate() {
+                    dst[t * ns + s] = src[t * n + i];
+                }
+            }
+        }
+    }
+    Ok(Measurement::from_data(
+        summary.width,
+        summary.height,
+        summary.lights.clone(),
+        summary.views.clone(),
+        pairs.to_vec(),
+        channels,
+        data,
+    )?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Gathering view by view gives the values a whole read and `simulate` give, bit for
+    /// bit (a BDI stores the values themselves, so both paths copy the same f16 values).
+    #[test]
+    fn measuring_view_by_view_equals_measuring_the_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.bdi");
+        let s = btf_io::Sampling::regular_hemisphere(1, 4);
+        let n = s.len();
+        let data: Vec<f32> = (0..3 * 12 * n * n).map(|i| (i % 97) as f32 / 97.0).collect();
+        let names = ["R", "G", "B"].map(String::from).to_vec();
+        let btf = btf_io::Btf::from_data(4, 3, names, s.clone(), s, data).unwrap();
+        btf_io::write(
+            &path,
+            &btf,
+            &btf_io::WriteOptions { format: btf_io::Format::Bdi, components: None },
+        )
+        .unwrap();
+        let pairs = vec![(0, 2), (3, 1), (1, 2), (4, 0), (2, 2)];
+        let whole = btf_io::read(&path, &ReadOptions::default()).unwrap();
+        let want = Measurement::simulate(&whole, &pairs, None).unwrap();
+        let summary = btf_io::inspect_any(&path).unwrap();
+        let got = measure_by_view(&path, &summary, &pairs, &Bars::new()).unwrap();
+        assert_eq!(got.data(), want.data());
+        assert_eq!(got.pairs(), want.pairs());
+        assert_eq!(got.channel_names(), want.channel_names());
+    }
 }

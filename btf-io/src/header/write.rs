@@ -54,10 +54,13 @@ impl<'a> HeaderOut<'a> {
     ) -> Result<Self> {
         let fits = |v: usize, what: &str| {
             u32::try_from(v).map_err(|_| {
-                Error::Argument(format!(
-                    "{}: {what} {v} does not fit the format's 32-bit field",
-                    path.display()
-                ))
+                Error::invalid_parameter(
+                    "header",
+                    format!(
+                        "{}: {what} {v} does not fit the format's 32-bit field",
+                        path.display()
+                    ),
+                )
             })
         };
         let names: usize = channels.iter().map(|c| c.len() + 4).sum();

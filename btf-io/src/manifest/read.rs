@@ -78,9 +78,10 @@ pub(crate) fn read_exr_dir_selected(
     let product = manifest.product(&source)?;
     let (w, h) = (manifest.width, manifest.height);
     let crop = crop.unwrap_or(Crop::full(w, h));
-    crop.check(w, h).map_err(|e| Error::Argument(format!("{}: {e}", dir.display())))?;
+    crop.check(w, h)
+        .map_err(|e| Error::invalid_parameter("exr-dir", format!("{}: {e}", dir.display())))?;
     let sel = Selection::new(&product.lights, &product.views, lights, views)
-        .map_err(|e| Error::Argument(format!("{}: {e}", dir.display())))?;
+        .map_err(|e| Error::invalid_parameter("exr-dir", format!("{}: {e}", dir.display())))?;
     let nl = product.lights.len();
     let mut entry_of = vec![0; product.indices.len()];
     for (k, &(l, v)) in product.indices.iter().enumerate() {

@@ -71,10 +71,10 @@ fn folder_outputs_never_destroy_what_they_did_not_write() {
     let before = read_exr_dir(&out, &Limits::default()).unwrap();
     let err = build_exr_dir(&out, |tmp| {
         std::fs::write(tmp.join("l000_v000.exr"), b"half").unwrap();
-        Err::<Manifest, Error>(Error::Argument("interrupted".into()))
+        Err::<Manifest, Error>(Error::invalid_parameter("test", "interrupted"))
     })
     .unwrap_err();
-    assert!(matches!(err, Error::Argument(_)));
+    assert!(matches!(err, Error::InvalidParameter { .. }));
     assert_eq!(read_exr_dir(&out, &Limits::default()).unwrap().entries.len(), 1);
     assert_eq!(before.entries.len(), 1);
     assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 1, "temporary left");

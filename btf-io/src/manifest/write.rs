@@ -40,10 +40,14 @@ pub fn write_exr_dir_with(
             &all
         }
     };
-    crate::PairSet::new(pairs.iter().copied(), nl, nv)
-        .map_err(|e| Error::Argument(format!("{}: the pairs to write: {e}", dir.display())))?;
+    crate::PairSet::new(pairs.iter().copied(), nl, nv).map_err(|e| {
+        Error::invalid_parameter("exr-dir", format!("{}: the pairs to write: {e}", dir.display()))
+    })?;
     if pairs.is_empty() {
-        return Err(Error::Argument("an exr-dir needs at least one (light, view) pair".into()));
+        return Err(Error::invalid_parameter(
+            "exr-dir",
+            "an exr-dir needs at least one (light, view) pair",
+        ));
     }
     build_exr_dir(dir, |dir| {
         let exr_options = ExrOptions { pixel: options.pixel, comment: None };
@@ -133,8 +137,9 @@ pub fn build_exr_dir<E: From<Error>>(
     }
     let folder = TempFolder::new(dir)?;
     let manifest = write(folder.path())?;
-    let mut json = serde_json::to_vec_pretty(&manifest)
-        .map_err(|e| Error::Argument(format!("cannot serialise the manifest: {e}")))?;
+    let mut json = serde_json::to_vec_pretty(&manifest).map_err(|e| {
+        Error::invalid_parameter("exr-dir", format!("cannot serialise the manifest: {e}"))
+    })?;
     json.push(b'\n');
     write_atomic(&folder.path().join(MANIFEST_FILE), &json)?;
     // Checked again: another process may have written into the target meanwhile.

@@ -102,7 +102,7 @@ pub fn read_ubo2003(path: &Path, options: &Ubo2003Options) -> Result<Btf> {
 const BATCH: usize = 32;
 
 /// [`read_ubo2003`] reporting one progress unit per image; [`Flow::Stop`] aborts the read
-/// with an [`Error::Argument`].
+/// with an [`Error::InvalidParameter`].
 pub fn read_ubo2003_with(
     path: &Path,
     options: &Ubo2003Options,
@@ -131,8 +131,9 @@ pub(crate) fn read_ubo2003_selected(
         listing.views.iter().enumerate().map(|(i, &d)| (d, i)).collect();
     let file_lights = sampling(format!("{} lights", stem(path)), &listing.lights);
     let file_views = sampling(format!("{} views", stem(path)), &listing.views);
-    let sel = Selection::new(&file_lights, &file_views, lights, views)
-        .map_err(|e| Error::Argument(format!("{}: {e}", path.display())))?;
+    let sel = Selection::new(&file_lights, &file_views, lights, views).map_err(|e| {
+        Error::invalid_parameter("UBO2003 archive", format!("{}: {e}", path.display()))
+    })?;
     // The member of each result pair, in result pair order (v'·nL' + l'): a batch is then
     // a run of consecutive pairs, which is contiguous in every texel's ABRDF.
     let mut member_of = vec![0; listing.members.len()];
@@ -188,7 +189,9 @@ pub(crate) fn read_ubo2003_selected(
             let img = d
                 .map_err(|e| Error::invalid(path, m.offset, format!("member {:?}: {e}", m.name)))?
                 .or_else(|| first_img.take())
-                .ok_or_else(|| Error::Argument("the first image was used twice".into()))?;
+                .ok_or_else(|| {
+                    Error::invalid_parameter("UBO2003 archive", "the first image was used twice")
+                })?;
             if (img.width, img.height) != (w, h) {
                 return Err(Error::invalid(
                     path,
@@ -213,7 +216,10 @@ pub(crate) fn read_ubo2003_selected(
         });
         if progress.advance(batch.len() as u64) == Flow::Stop {
             progress.finish();
-            return Err(Error::Argument(format!("{}: reading stopped on request", path.display())));
+            return Err(Error::invalid_parameter(
+                "UBO2003 archive",
+                format!("{}: reading stopped on request", path.display()),
+            ));
         }
     }
     progress.finish();

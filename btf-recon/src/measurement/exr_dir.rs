@@ -157,9 +157,10 @@ pub fn match_directions(
     tolerance_deg: f64,
 ) -> Result<Vec<(usize, usize)>> {
     if !(tolerance_deg.is_finite() && tolerance_deg >= 0.0) {
-        return Err(Error::InvalidParameter(format!(
-            "direction tolerance must be ≥ 0°, got {tolerance_deg}"
-        )));
+        return Err(Error::invalid_parameter(
+            "measurement",
+            format!("direction tolerance must be ≥ 0°, got {tolerance_deg}"),
+        ));
     }
     let nl = lights.len();
     let mut owner: Vec<Option<usize>> = vec![None; nl * views.len()];

@@ -35,10 +35,13 @@ impl Noise {
         if self.shot.is_finite() && self.shot >= 0.0 && self.read.is_finite() && self.read >= 0.0 {
             Ok(())
         } else {
-            Err(Error::InvalidParameter(format!(
-                "noise needs finite shot ≥ 0 and read ≥ 0, got shot {} read {}",
-                self.shot, self.read
-            )))
+            Err(Error::invalid_parameter(
+                "measurement",
+                format!(
+                    "noise needs finite shot ≥ 0 and read ≥ 0, got shot {} read {}",
+                    self.shot, self.read
+                ),
+            ))
         }
     }
 }
@@ -119,6 +122,19 @@ impl Measurement {
             channels: full.channel_names().to_vec(),
             data,
         })
+    }
+
+    /// Adds sensor [`Noise`] to the values, exactly as [`Measurement::simulate`] with that
+    /// noise would have: for a measurement gathered in parts (say, one view at a time from
+    /// a file too large to read whole) and built with [`Measurement::from_data`].
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] for bad noise.
+    pub fn add_noise(&mut self, noise: &Noise) -> Result<()> {
+        noise.check()?;
+        let (nc, m, ns) = (self.channels.len(), self.texels(), self.pairs.len());
+        apply_noise(&mut self.data, nc, m, ns, noise);
+        Ok(())
     }
 
     /// Simulates a lab measuring `full` at `pairs`: the values in linear RGB, optionally
@@ -306,7 +322,7 @@ fn check_pairs(pairs: &[(usize, usize)], nl: usize, nv: usize, what: &'static st
         }
     }
     if pairs.is_empty() {
-        return Err(Error::InvalidParameter(format!("the {what} is empty")));
+        return Err(Error::invalid_parameter("measurement", format!("the {what} is empty")));
     }
     Ok(())
 }

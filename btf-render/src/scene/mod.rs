@@ -183,29 +183,44 @@ impl Scene {
     pub fn validate(&self) -> Result<()> {
         let [w, h] = self.size;
         if w == 0 || h == 0 || w > MAX_SIZE || h > MAX_SIZE {
-            return Err(Error::Scene(format!("picture size {w}×{h} outside 1…{MAX_SIZE}")));
+            return Err(Error::invalid_parameter(
+                "scene",
+                format!("picture size {w}×{h} outside 1…{MAX_SIZE}"),
+            ));
         }
         if !(self.tiling.is_finite() && self.tiling > 0.0) {
-            return Err(Error::Scene(format!("tiling {} must be positive", self.tiling)));
+            return Err(Error::invalid_parameter(
+                "scene",
+                format!("tiling {} must be positive", self.tiling),
+            ));
         }
         if self.samples == 0 || self.samples > MAX_SAMPLES {
-            return Err(Error::Scene(format!(
-                "{} samples per pixel axis outside 1…{MAX_SAMPLES}",
-                self.samples
-            )));
+            return Err(Error::invalid_parameter(
+                "scene",
+                format!("{} samples per pixel axis outside 1…{MAX_SAMPLES}", self.samples),
+            ));
         }
         if !self.exposure.is_finite() {
-            return Err(Error::Scene(format!("exposure {} must be finite", self.exposure)));
+            return Err(Error::invalid_parameter(
+                "scene",
+                format!("exposure {} must be finite", self.exposure),
+            ));
         }
         let c = &self.camera;
         if !(c.theta_deg.is_finite() && c.phi_deg.is_finite()) {
-            return Err(Error::Scene("camera angles must be finite".into()));
+            return Err(Error::invalid_parameter("scene", "camera angles must be finite"));
         }
         if !(c.distance.is_finite() && c.distance > 0.0) {
-            return Err(Error::Scene(format!("camera distance {} must be positive", c.distance)));
+            return Err(Error::invalid_parameter(
+                "scene",
+                format!("camera distance {} must be positive", c.distance),
+            ));
         }
         if !(c.fov_deg > 0.0 && c.fov_deg < 180.0) {
-            return Err(Error::Scene(format!("field of view {}° outside (0°, 180°)", c.fov_deg)));
+            return Err(Error::invalid_parameter(
+                "scene",
+                format!("field of view {}° outside (0°, 180°)", c.fov_deg),
+            ));
         }
         match self.light {
             Light::Directional { theta_deg, phi_deg, irradiance } => {
@@ -214,7 +229,10 @@ impl Scene {
                     && irradiance.is_finite()
                     && irradiance >= 0.0)
                 {
-                    return Err(Error::Scene("light angles must be finite, irradiance ≥ 0".into()));
+                    return Err(Error::invalid_parameter(
+                        "scene",
+                        "light angles must be finite, irradiance ≥ 0",
+                    ));
                 }
             }
             Light::Point { position, intensity } => {
@@ -222,8 +240,9 @@ impl Scene {
                     && intensity.is_finite()
                     && intensity >= 0.0)
                 {
-                    return Err(Error::Scene(
-                        "light position must be finite, intensity ≥ 0".into(),
+                    return Err(Error::invalid_parameter(
+                        "scene",
+                        "light position must be finite, intensity ≥ 0",
                     ));
                 }
             }

@@ -68,7 +68,10 @@ impl FromStr for Shape {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {
         Shape::ALL.into_iter().find(|shape| shape.name() == s).ok_or_else(|| {
-            Error::Scene(format!("unknown shape {s:?} (plane, sphere, cylinder or cloth)"))
+            Error::invalid_parameter(
+                "shape",
+                format!("unknown shape {s:?} (plane, sphere, cylinder or cloth)"),
+            )
         })
     }
 }

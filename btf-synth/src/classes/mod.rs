@@ -159,13 +159,13 @@ impl MaterialSpec {
 
     /// Parses `gravel03` (or `wall-tile12`) into class and index.
     pub fn parse_name(name: &str, size: usize) -> Result<Self> {
-        let split = name
-            .find(|c: char| c.is_ascii_digit())
-            .ok_or_else(|| Error::Spec(format!("{name:?} has no member number")))?;
+        let split = name.find(|c: char| c.is_ascii_digit()).ok_or_else(|| {
+            Error::invalid_parameter("material", format!("{name:?} has no member number"))
+        })?;
         let class = Class::from_id(&name[..split])?;
-        let index = name[split..]
-            .parse()
-            .map_err(|_| Error::Spec(format!("{name:?}: bad member number")))?;
+        let index = name[split..].parse().map_err(|_| {
+            Error::invalid_parameter("material", format!("{name:?}: bad member number"))
+        })?;
         let spec = MaterialSpec::new(class, index, size);
         spec.validate()?;
         Ok(spec)
@@ -174,13 +174,16 @@ impl MaterialSpec {
     /// Checks index and size.
     pub fn validate(&self) -> Result<()> {
         if !(1..=12).contains(&self.index) {
-            return Err(Error::Spec(format!("member index must be 1 to 12, got {}", self.index)));
+            return Err(Error::invalid_parameter(
+                "material",
+                format!("member index must be 1 to 12, got {}", self.index),
+            ));
         }
         if self.size == 0 || self.size > 4096 {
-            return Err(Error::Spec(format!(
-                "crop size must be 1 to 4096 texels, got {}",
-                self.size
-            )));
+            return Err(Error::invalid_parameter(
+                "material",
+                format!("crop size must be 1 to 4096 texels, got {}", self.size),
+            ));
         }
         Ok(())
     }
@@ -206,7 +209,7 @@ pub fn tile_period(size: usize) -> usize {
 pub fn material_maps(spec: &MaterialSpec, res: usize) -> Result<MaterialMaps> {
     spec.validate()?;
     if res == 0 {
-        return Err(Error::Spec("need at least one grid point per texel".into()));
+        return Err(Error::invalid_parameter("material", "need at least one grid point per texel"));
     }
     let seed = spec.material_seed();
     let mut m = Member {

@@ -241,17 +241,17 @@ fn check_inputs(
 ) -> Result<()> {
     maps.validate()?;
     if options.horizon_azimuths < 4 {
-        return Err(Error::Spec(format!(
-            "need at least 4 horizon azimuths, got {}",
-            options.horizon_azimuths
-        )));
+        return Err(Error::invalid_parameter(
+            "synthesis options",
+            format!("need at least 4 horizon azimuths, got {}", options.horizon_azimuths),
+        ));
     }
     for (what, s) in [("light", lights), ("view", views)] {
         if let Some(i) = s.directions().iter().position(|d| d.vector()[2] <= 1e-4) {
-            return Err(Error::Spec(format!(
-                "{what} direction {i} of {} lies on or below the horizon",
-                s.name()
-            )));
+            return Err(Error::invalid_parameter(
+                "synthesis options",
+                format!("{what} direction {i} of {} lies on or below the horizon", s.name()),
+            ));
         }
     }
     Ok(())
