@@ -20,6 +20,7 @@ mod report;
 mod run;
 mod sheet;
 mod stage;
+mod strategies;
 
 pub use figures::{
     DIFFERENCE_SCALE, FIGURE4_ORDER, Figure4, plot_difference, plot_errors, plot_lines,
@@ -35,6 +36,10 @@ pub use run::{
 };
 pub use sheet::write_contact_sheet;
 pub use stage::{StageStat, Stopwatch};
+pub use strategies::{
+    DEFAULT_STRATEGIES, STRATEGY_CHOICES, Skipped, StrategiesParams, StrategiesReport, StrategyRow,
+    compare_strategies,
+};
 
 /// Errors of an experiment run.
 #[derive(Debug, thiserror::Error)]
