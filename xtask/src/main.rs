@@ -1,4 +1,5 @@
-//! `cargo xtask`: a thin orchestrator over cargo and the release `btf` binary.
+//! `cargo xtask`: a thin orchestrator over cargo, the release `btf` binary and
+//! btf-experiment's examples.
 //! It compiles fast (anyhow and serde_json only) and works from any directory of the workspace.
 #![allow(clippy::print_stdout, clippy::print_stderr)]
 
@@ -25,8 +26,8 @@ const TASKS: &[(&str, &str)] = &[
         "the sharded fit and the tiled reconstruction on a one-node SLURM cluster (scripts/slurm.sh), checked against one process",
     ),
     (
-        "strategies [--class gravel] [--budgets 342,685,1369,2738] [--strategies random,product,greedy,alg1] [--steps N]",
-        "κ, cost and reconstruction error of every sampling strategy, under target/experiments/strategies/",
+        "strategies [--class gravel] [--kind abtf] [--size 32] [--sampling dome151] [--budgets 342,685,1369,2738] [--strategies random,product,greedy,alg1] [--steps N]",
+        "κ, cost and reconstruction error of every sampling strategy (btf-experiment's example), under target/experiments/strategies/ (resumable)",
     ),
 ];
 
