@@ -522,3 +522,27 @@ pub fn write_report(dir: &Path, report: &ExperimentReport) -> Result<()> {
     btf_core::write_atomic(&dir.join("report.md"), report.markdown().as_bytes())?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shares_print_as_percentages_with_the_digits_they_need() {
+        assert_eq!(
+            (pct(0.1234), pct(1.0), pct(f64::NAN)),
+            ("12.3".into(), "100.0".into(), "–".into())
+        );
+        assert_eq!(pct_fine(0.0), "0");
+        assert_eq!(pct_fine(0.01234), "1.23");
+        // Below 0.1 %, a fixed two decimals would read 0.00: the exponent keeps the digits.
+        assert_eq!(pct_fine(0.000004), "4.0e-4");
+        assert_eq!(pct_fine(f64::INFINITY), "–");
+    }
+
+    #[test]
+    fn the_papers_rows_are_found_by_class_id() {
+        assert!(paper1("gravel").is_some() && paper2("gravel").is_some());
+        assert_eq!((paper1("plastic"), paper2("")), (None, None));
+    }
+}

@@ -66,3 +66,20 @@ impl Stopwatch {
         self.stats
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stopwatch_keeps_each_stage_in_order_and_passes_its_value_on() {
+        let mut clock = Stopwatch::new();
+        assert_eq!(clock.stage("a", || 1 + 1), 2);
+        let text = clock.stage("b", || "done".to_string());
+        assert_eq!(text, "done");
+        let names: Vec<&str> = clock.stats().iter().map(|s| s.stage.as_str()).collect();
+        assert_eq!(names, ["a", "b"]);
+        let stats = clock.into_stats();
+        assert!(stats.iter().all(|s| s.seconds >= 0.0 && s.peak_mib.is_none_or(|m| m > 0.0)));
+    }
+}

@@ -62,9 +62,9 @@ impl Watch<'_> {
 /// fits the model on members 1–11 of the class (as `btf fit` does), synthesises member 12,
 /// and for pmap7 (once, at its own count) and every (strategy, budget) selects a sample set
 /// on the log-Y basis, times the selection and evaluates the held-out material as `btf
-/// eval` does. With `store`, the
-/// model, the held-out material and every finished row are kept in that folder and reused
-/// by a rerun with the same parameters; rows of other parameters are run anew.
+/// eval` does. With `store`, the model, the held-out material and every finished row are
+/// kept in that folder and reused by a rerun with the same parameters; rows of other
+/// parameters are run anew.
 ///
 /// # Errors
 /// [`Error::Parameter`] for invalid parameters (before any work); [`Error::Stopped`]
@@ -85,11 +85,10 @@ pub fn compare_strategies(
     let patch = model.info().kind.patch();
     let least = k.div_ceil(patch * patch);
     let pmap_pairs = ParabolicMap::new(7).snap(&sampling).len().pow(2);
-    let (plans, skipped) = plan(params, least, log_y.pairs(), pmap_pairs);
+    let (plans, mut skipped) = plan(params, least, log_y.pairs(), pmap_pairs);
     for s in &skipped {
         log::warn!("{} at {} pairs: skipped ({})", s.strategies.join(", "), s.budget, s.reason);
     }
-    let mut skipped = skipped;
     let mut evaluator = None;
     let mut rows = Vec::with_capacity(plans.len());
     for (strategy, budget) in plans {
