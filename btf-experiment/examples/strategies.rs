@@ -100,6 +100,8 @@ fn parse(args: &[String]) -> Result<StrategiesParams, String> {
             }
         }
     }
+    // What the library refuses before any work (an unknown sampling, say) is a usage error.
+    p.check().map_err(|e| e.to_string())?;
     Ok(p)
 }
 
