@@ -71,12 +71,24 @@ pub enum Error {
         /// What went wrong.
         what: String,
     },
-    /// The run was stopped through the progress sink.
-    #[error("stopped")]
-    Stopped,
-    /// A preset or argument problem.
-    #[error("{0}")]
-    Parameter(String),
+    /// The caller's progress sink asked to stop.
+    #[error("cancelled")]
+    Cancelled,
+    /// A parameter outside its valid range: which one, and why (with the offending value).
+    #[error("{what}: invalid parameter: {reason}")]
+    InvalidParameter {
+        /// The parameter, or the operation it belongs to.
+        what: &'static str,
+        /// What is wrong, with the offending value.
+        reason: String,
+    },
+}
+
+impl Error {
+    /// An [`Error::InvalidParameter`].
+    pub fn invalid_parameter(what: &'static str, reason: impl Into<String>) -> Self {
+        Error::InvalidParameter { what, reason: reason.into() }
+    }
 }
 
 /// Result type of this crate.

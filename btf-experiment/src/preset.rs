@@ -71,7 +71,7 @@ impl Preset {
     ///   bases of 2048; many hours, run it in the background (`cargo xtask paper`).
     ///
     /// # Errors
-    /// [`Error::Parameter`] for an unknown name.
+    /// [`Error::InvalidParameter`] for an unknown name.
     pub fn by_name(name: &str) -> Result<Preset> {
         let all = Class::ALL.to_vec();
         let base = |name: &str| Preset {
@@ -148,10 +148,10 @@ impl Preset {
                 ..base("paper")
             },
             other => {
-                return Err(Error::Parameter(format!(
-                    "unknown preset {other:?}; known: {}",
-                    Self::NAMES.join(", ")
-                )));
+                return Err(Error::invalid_parameter(
+                    "preset",
+                    format!("unknown preset {other:?}; known: {}", Self::NAMES.join(", ")),
+                ));
             }
         })
     }

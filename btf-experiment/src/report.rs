@@ -516,8 +516,8 @@ pub fn write_report(dir: &Path, report: &ExperimentReport) -> Result<()> {
     }
     btf_core::write_atomic(&dir.join("table1.csv"), report.csv_table1().as_bytes())?;
     btf_core::write_atomic(&dir.join("table2.csv"), report.csv_table2().as_bytes())?;
-    let json =
-        serde_json::to_string_pretty(report).map_err(|e| crate::Error::Parameter(e.to_string()))?;
+    let json = serde_json::to_string_pretty(report)
+        .map_err(|e| crate::Error::invalid_parameter("report", e.to_string()))?;
     btf_core::write_atomic(&dir.join("results.json"), json.as_bytes())?;
     btf_core::write_atomic(&dir.join("report.md"), report.markdown().as_bytes())?;
     Ok(())

@@ -27,7 +27,7 @@ fn generate(source: &dyn MaterialSource, progress: &dyn Progress) -> Result<Mate
         set.push(source.name(i), source.load(i)?);
         if progress.advance(1) == Flow::Stop {
             progress.finish();
-            return Err(Error::Stopped);
+            return Err(Error::Cancelled);
         }
     }
     progress.finish();
@@ -177,7 +177,7 @@ fn fit(
     let params = ClusterFitParams::new(kind).components(components).keep(keep).seed(seed);
     match fit_cluster(source, &params, progress)? {
         FitOutcome::Done(model) => Ok(model),
-        FitOutcome::Stopped { .. } => Err(Error::Stopped),
+        FitOutcome::Stopped { .. } => Err(Error::Cancelled),
     }
 }
 
@@ -348,8 +348,9 @@ pub fn run_class(
     figures_dir: Option<&Path>,
     progress: &dyn Progress,
 ) -> Result<ClassResult> {
-    let sampling = Sampling::by_name(&preset.sampling)
-        .ok_or_else(|| Error::Parameter(format!("unknown sampling {:?}", preset.sampling)))?;
+    let sampling = Sampling::by_name(&preset.sampling).ok_or_else(|| {
+        Error::invalid_parameter("preset", format!("unknown sampling {:?}", preset.sampling))
+    })?;
     let id = class.id();
     let mut clock = Stopwatch::new();
     let options = SynthOptions::default();
@@ -581,6 +582,6 @@ mod tests {
         assert_eq!((set.len(), set.name(1)), (2, source.name(1)));
         assert_eq!(set.get(1).data(), source.load(1).unwrap().data());
         let stop = StopAfter(1, AtomicU64::new(0));
-        assert!(matches!(generate(&source, &stop), Err(Error::Stopped)));
+        assert!(matches!(generate(&source, &stop), Err(Error::Cancelled)));
     }
 }

@@ -22,13 +22,16 @@ use crate::{Error, Result};
 /// integer factor (nearest neighbour) to about 160 pixels.
 ///
 /// # Errors
-/// [`Error::Parameter`] for a BTF that is not linear RGB; drawing and writing errors.
+/// [`Error::InvalidParameter`] for a BTF that is not linear RGB; drawing and writing errors.
 pub fn write_contact_sheet(path: &Path, btf: &Btf, title: &str) -> Result<(u32, u32)> {
     if btf.channel_count() != 3 || btf.is_model11() {
-        return Err(Error::Parameter(format!(
-            "a contact sheet needs linear RGB, this BTF has channels {:?}",
-            btf.channel_names()
-        )));
+        return Err(Error::invalid_parameter(
+            "contact sheet",
+            format!(
+                "a contact sheet needs linear RGB, this BTF has channels {:?}",
+                btf.channel_names()
+            ),
+        ));
     }
     let nearest = |s: &Sampling, t: f64, p: f64| {
         s.nearest(&Direction::from_degrees(t, p)).map(|(i, _)| i).unwrap_or(0)

@@ -24,7 +24,7 @@ const VIEW_COLOUR: RGBColor = RGBColor(0, 114, 178);
 /// size in pixels (the PNG's).
 ///
 /// # Errors
-/// Drawing and writing errors; [`crate::Error::Parameter`] for an index out of range.
+/// Drawing and writing errors; [`crate::Error::InvalidParameter`] for an index out of range.
 pub fn plot_samples(
     svg: Option<&Path>,
     png: Option<&Path>,
@@ -37,11 +37,10 @@ pub fn plot_samples(
     let mut view_use = vec![0usize; views.len()];
     for &(l, v) in pairs {
         if l >= lights.len() || v >= views.len() {
-            return Err(crate::Error::Parameter(format!(
-                "pair ({l}, {v}) outside the {}×{} directions",
-                lights.len(),
-                views.len()
-            )));
+            return Err(crate::Error::invalid_parameter(
+                "figure",
+                format!("pair ({l}, {v}) outside the {}×{} directions", lights.len(), views.len()),
+            ));
         }
         light_use[l] += 1;
         view_use[v] += 1;

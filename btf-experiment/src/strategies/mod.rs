@@ -175,11 +175,11 @@ impl StrategiesParams {
     /// Checks everything that can be checked before any work; returns the sampling.
     ///
     /// # Errors
-    /// [`Error::Parameter`] for an unknown sampling or strategy, a repeated strategy, a
+    /// [`Error::InvalidParameter`] for an unknown sampling or strategy, a repeated strategy, a
     /// texture smaller than one patch, or a zero step limit or budget; [`Error::Model`]
     /// for invalid fit parameters.
     pub fn check(&self) -> Result<Sampling> {
-        let bad = |what: String| Err(Error::Parameter(what));
+        let bad = |what: String| Err(Error::invalid_parameter("strategy comparison", what));
         let Some(sampling) = Sampling::by_name(&self.sampling) else {
             return bad(format!(
                 "unknown sampling `{}` (dome151, ubo81 or hemiRxO such as hemi3x12)",
@@ -356,7 +356,8 @@ impl StrategiesReport {
     /// # Errors
     /// Never for this type's values; typed for the serialiser's signature.
     pub fn to_json(&self) -> Result<String> {
-        serde_json::to_string_pretty(self).map_err(|e| Error::Parameter(format!("JSON: {e}")))
+        serde_json::to_string_pretty(self)
+            .map_err(|e| Error::invalid_parameter("strategy comparison", format!("JSON: {e}")))
     }
 }
 

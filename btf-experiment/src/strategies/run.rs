@@ -48,11 +48,11 @@ impl Watch<'_> {
         self.stopped.load(Ordering::SeqCst)
     }
 
-    /// `result`, or [`Error::Stopped`] once the caller has asked to stop (whatever the
+    /// `result`, or [`Error::Cancelled`] once the caller has asked to stop (whatever the
     /// work returned then: an error of the interruption, or a partial result).
     fn check<T, E: Into<Error>>(&self, result: std::result::Result<T, E>) -> Result<T> {
         if self.stopped() {
-            return Err(Error::Stopped);
+            return Err(Error::Cancelled);
         }
         result.map_err(Into::into)
     }
@@ -67,7 +67,7 @@ impl Watch<'_> {
 /// parameters are run anew.
 ///
 /// # Errors
-/// [`Error::Parameter`] for invalid parameters (before any work); [`Error::Stopped`]
+/// [`Error::InvalidParameter`] for invalid parameters (before any work); [`Error::Cancelled`]
 /// when `progress` asks to stop (the rows finished by then are stored); the fit's,
 /// synthesis', strategies' and reconstruction's errors; I/O errors of the store.
 pub fn compare_strategies(
@@ -190,7 +190,7 @@ fn model_and_held_out(
             );
             let model = match watch.check(fit_cluster(&train, &params.fit_params(), watch))? {
                 FitOutcome::Done(model) => model,
-                FitOutcome::Stopped { .. } => return Err(Error::Stopped),
+                FitOutcome::Stopped { .. } => return Err(Error::Cancelled),
             };
             log::info!("synthesising the held-out {id}12 …");
             let spec = MaterialSpec::new(params.class, 12, params.size);

@@ -71,7 +71,7 @@ pub(super) struct Store {
 }
 
 fn json_error(path: &Path, e: serde_json::Error) -> Error {
-    Error::Parameter(format!("{}: {e}", path.display()))
+    Error::invalid_parameter("strategy store", format!("{}: {e}", path.display()))
 }
 
 impl Store {

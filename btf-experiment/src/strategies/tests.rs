@@ -151,7 +151,7 @@ fn an_abrdf_reconstruction_never_beats_the_projection_onto_its_basis() {
 #[test]
 fn unknown_or_repeated_strategies_and_unknown_samplings_are_refused_before_any_work() {
     let refused = |params: StrategiesParams| match compare_strategies(&params, None, &NoProgress) {
-        Err(Error::Parameter(what)) => what,
+        Err(Error::InvalidParameter { reason, .. }) => reason,
         other => panic!("expected a parameter error, got {other:?}"),
     };
     let what = refused(tiny().strategies(["alg1", "alg2"]));
@@ -180,7 +180,7 @@ fn a_stopped_comparison_says_so_and_stores_nothing_as_finished() {
     let dir = tempfile::tempdir().unwrap();
     let stop = StopNow(AtomicU64::new(0));
     let result = compare_strategies(&tiny(), Some(dir.path()), &stop);
-    assert!(matches!(result, Err(Error::Stopped)), "{result:?}");
+    assert!(matches!(result, Err(Error::Cancelled)), "{result:?}");
     assert!(stop.0.load(Ordering::SeqCst) > 0);
     assert!(!dir.path().join("inputs.json").exists());
     assert_eq!(std::fs::read_dir(dir.path().join("rows")).unwrap().count(), 0);
