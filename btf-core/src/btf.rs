@@ -377,7 +377,7 @@ impl Btf {
             || y.checked_add(h).is_none_or(|e| e > self.height)
         {
             return Err(Error::invalid_parameter(
-                "BTF shape",
+                "crop",
                 format!(
                     "crop {x},{y},{w},{h} lies outside the {}×{} texture",
                     self.width, self.height
@@ -415,7 +415,7 @@ impl Btf {
     pub fn encode_model11(&mut self) -> Result<()> {
         if self.channels.len() != 3 || self.is_model11() {
             return Err(Error::invalid_parameter(
-                "BTF shape",
+                "colour model",
                 format!(
                     "colour model 11 needs three linear RGB channels, this BTF has {:?}",
                     self.channels
@@ -434,7 +434,7 @@ impl Btf {
     pub fn decode_model11(&mut self) -> Result<()> {
         if !self.is_model11() {
             return Err(Error::invalid_parameter(
-                "BTF shape",
+                "colour model",
                 format!("this BTF's channels {:?} are not colour model 11", self.channels),
             ));
         }

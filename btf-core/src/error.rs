@@ -52,7 +52,8 @@ pub enum Error {
         /// Why.
         what: String,
     },
-    /// A parameter or argument that does not fit the data (a crop outside the texture, an index out of range): which one, and why (with the offending value).
+    /// A parameter or argument that does not fit the data (a crop outside the texture, an
+    /// index out of range): which one, and why (with the offending value).
     #[error("{what}: invalid parameter: {reason}")]
     InvalidParameter {
         /// The parameter, or the operation it belongs to.

@@ -45,24 +45,24 @@ pub use strategies::{
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// File or data problem.
+    /// File or data problem, whichever crate it passed through.
     #[error(transparent)]
     Io(#[from] btf_core::Error),
     /// Database generation failed.
     #[error(transparent)]
-    Synth(#[from] btf_synth::Error),
+    Synth(btf_synth::Error),
     /// Fitting failed.
     #[error(transparent)]
-    Model(#[from] btf_model::Error),
+    Model(btf_model::Error),
     /// Sampling failed.
     #[error(transparent)]
-    Sampling(#[from] btf_sampling::Error),
+    Sampling(btf_sampling::Error),
     /// Reconstruction failed.
     #[error(transparent)]
-    Recon(#[from] btf_recon::Error),
+    Recon(btf_recon::Error),
     /// Rendering failed.
     #[error(transparent)]
-    Render(#[from] btf_render::Error),
+    Render(btf_render::Error),
     /// A figure could not be drawn.
     #[error("figure {path}: {what}")]
     Figure {
@@ -82,6 +82,73 @@ pub enum Error {
         /// What is wrong, with the offending value.
         reason: String,
     },
+}
+
+// One failure, one variant: an I/O failure is `Io`, a stop `Cancelled` and a bad parameter
+// `InvalidParameter`, whichever crate below they came through.
+impl From<btf_synth::Error> for Error {
+    fn from(e: btf_synth::Error) -> Self {
+        match e {
+            btf_synth::Error::Io(e) => Error::Io(e),
+            btf_synth::Error::Cancelled => Error::Cancelled,
+            btf_synth::Error::InvalidParameter { what, reason } => {
+                Error::InvalidParameter { what, reason }
+            }
+            other => Error::Synth(other),
+        }
+    }
+}
+
+impl From<btf_model::Error> for Error {
+    fn from(e: btf_model::Error) -> Self {
+        match e {
+            btf_model::Error::Io(e) => Error::Io(e),
+            btf_model::Error::InvalidParameter { what, reason } => {
+                Error::InvalidParameter { what, reason }
+            }
+            other => Error::Model(other),
+        }
+    }
+}
+
+impl From<btf_sampling::Error> for Error {
+    fn from(e: btf_sampling::Error) -> Self {
+        match e {
+            btf_sampling::Error::Io(e) => Error::Io(e),
+            btf_sampling::Error::Cancelled => Error::Cancelled,
+            btf_sampling::Error::InvalidParameter { what, reason } => {
+                Error::InvalidParameter { what, reason }
+            }
+            other => Error::Sampling(other),
+        }
+    }
+}
+
+impl From<btf_recon::Error> for Error {
+    fn from(e: btf_recon::Error) -> Self {
+        match e {
+            btf_recon::Error::Io(e) => Error::Io(e),
+            btf_recon::Error::Cancelled => Error::Cancelled,
+            btf_recon::Error::InvalidParameter { what, reason } => {
+                Error::InvalidParameter { what, reason }
+            }
+            btf_recon::Error::Model(e) => e.into(),
+            btf_recon::Error::Sampling(e) => e.into(),
+            other => Error::Recon(other),
+        }
+    }
+}
+
+impl From<btf_render::Error> for Error {
+    fn from(e: btf_render::Error) -> Self {
+        match e {
+            btf_render::Error::Cancelled => Error::Cancelled,
+            btf_render::Error::InvalidParameter { what, reason } => {
+                Error::InvalidParameter { what, reason }
+            }
+            other => Error::Render(other),
+        }
+    }
 }
 
 impl Error {

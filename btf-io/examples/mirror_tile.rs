@@ -6,6 +6,9 @@
 //! SIDE×SIDE texel DFMF whose `U` and singular values are IN's and whose texel `(x, y)` is
 //! IN's texel `(mirror(x), mirror(y))`.
 
+// An example's one line of output is its result.
+#![allow(clippy::print_stdout)]
+
 use std::path::PathBuf;
 
 use btf_io::{ChannelFactors, ReadOptions};

@@ -134,12 +134,13 @@ pub enum Error {
     /// The caller's progress sink asked to stop.
     #[error("cancelled")]
     Cancelled,
-    /// From the model crate.
+    /// From the model crate: what is not an I/O, linear-algebra or parameter error
+    /// (those arrive as this enum's own variants, whichever crate they passed through).
     #[error(transparent)]
-    Model(#[from] btf_model::Error),
-    /// From the sampling crate (sample-set files).
+    Model(btf_model::Error),
+    /// From the sampling crate (sample-set files), flattened as [`Error::Model`] is.
     #[error(transparent)]
-    Sampling(#[from] btf_sampling::Error),
+    Sampling(btf_sampling::Error),
     /// From the I/O crate.
     #[error(transparent)]
     Io(#[from] btf_io::Error),
@@ -155,5 +156,53 @@ impl Error {
     }
 }
 
+/// One failure, one variant: errors of the crates below are taken apart, so an I/O failure
+/// is [`Error::Io`] whether it came through btf-model, btf-sampling or directly.
+impl From<btf_model::Error> for Error {
+    fn from(e: btf_model::Error) -> Self {
+        match e {
+            btf_model::Error::Io(e) => Error::Io(e),
+            btf_model::Error::Linalg(e) => Error::Linalg(e),
+            btf_model::Error::InvalidParameter { what, reason } => {
+                Error::InvalidParameter { what, reason }
+            }
+            other => Error::Model(other),
+        }
+    }
+}
+
+impl From<btf_sampling::Error> for Error {
+    fn from(e: btf_sampling::Error) -> Self {
+        match e {
+            btf_sampling::Error::Io(e) => Error::Io(e),
+            btf_sampling::Error::Linalg(e) => Error::Linalg(e),
+            btf_sampling::Error::InvalidParameter { what, reason } => {
+                Error::InvalidParameter { what, reason }
+            }
+            btf_sampling::Error::Cancelled => Error::Cancelled,
+            other => Error::Sampling(other),
+        }
+    }
+}
+
 /// `Result` with this crate's [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An I/O failure, a bad parameter and a stop each arrive as one variant, whichever
+    /// crate they passed through.
+    #[test]
+    fn errors_of_the_crates_below_are_flattened() {
+        let io = || btf_io::Error::io("m.btf", std::io::Error::other("gone"));
+        assert!(matches!(Error::from(btf_model::Error::Io(io())), Error::Io(_)));
+        assert!(matches!(Error::from(btf_sampling::Error::Io(io())), Error::Io(_)));
+        let bad = btf_model::Error::InvalidParameter { what: "fit", reason: "k = 0".into() };
+        assert!(matches!(Error::from(bad), Error::InvalidParameter { what: "fit", .. }));
+        assert!(matches!(Error::from(btf_sampling::Error::Cancelled), Error::Cancelled));
+        let other = btf_sampling::Error::Infeasible("no".into());
+        assert!(matches!(Error::from(other), Error::Sampling(_)));
+    }
+}

@@ -231,15 +231,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &format!("the model {}", files[0].display()),
     )?;
     let pairs = btf_recon::sample_pairs(&set, first.channel(btf_color::ModelChannel::LogY))?;
-    let measured = Measurement::read_exr_dir(
-        &args.measurements,
-        lights,
-        views,
-        args.tolerance,
-        &Limits::default(),
-    )
-    .with_context(|| format!("reading the measurements in {}", args.measurements.display()))?;
-    let measured = measured.reordered(pairs)?;
+    // In a block, so that the images as read are freed once reordered.
+    let measured = {
+        let read = Measurement::read_exr_dir(
+            &args.measurements,
+            lights,
+            views,
+            args.tolerance,
+            &Limits::default(),
+        )
+        .with_context(|| format!("reading the measurements in {}", args.measurements.display()))?;
+        read.reordered(pairs)?
+    };
     log::info!(
         "{} measured pairs of {}×{} texels",
         pairs.len(),
@@ -268,6 +271,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.factored {
         let format = format.expect("--factored excludes --tile");
         let model = (&models[chosen], files[chosen].as_path());
+        // Encoded in place: a large measurement is held once.
+        let mut measured = measured;
+        measured.encode_model11()?;
         return factored::run(&args, model, &measured, &params, format, start);
     }
     let rows = match tiled {
