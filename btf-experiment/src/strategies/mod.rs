@@ -176,8 +176,8 @@ impl StrategiesParams {
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] for an unknown sampling or strategy, a repeated strategy, a
-    /// texture smaller than one patch, or a zero step limit or budget; [`Error::Model`]
-    /// for invalid fit parameters.
+    /// texture smaller than one patch, a zero step limit or budget, or invalid fit
+    /// parameters.
     pub fn check(&self) -> Result<Sampling> {
         let bad = |what: String| Err(Error::invalid_parameter("strategy comparison", what));
         let Some(sampling) = Sampling::by_name(&self.sampling) else {
