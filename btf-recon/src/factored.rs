@@ -121,8 +121,8 @@ fn solve_texels(
     let ns = rec.pairs().len();
     let m = measured.len() / ns.max(1);
     let k = rec.model().basis().ncols();
-    let mut out = btf_io::Limits::default().try_filled("the coefficients", (k * m) as u128, 0.0)?;
-    let mut out = Array2::from_shape_vec((k, m).f(), std::mem::take(&mut out)).expect("k×m");
+    let data = btf_io::Limits::default().try_filled("the coefficients", (k * m) as u128, 0.0)?;
+    let mut out = Array2::from_shape_vec((k, m).f(), data).expect("k×m");
     for t0 in (0..m).step_by(batch) {
         let t1 = (t0 + batch).min(m);
         let view = ArrayView2::from_shape((ns, t1 - t0).f(), &measured[t0 * ns..t1 * ns])
