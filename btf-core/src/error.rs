@@ -61,6 +61,30 @@ pub enum Error {
         /// What is wrong, with the offending value.
         reason: String,
     },
+    /// A (light, view) pair outside the sampling it indexes.
+    #[error("pair {index} = [{light}, {view}] is outside the {lights}×{views} light×view sampling")]
+    PairOutOfRange {
+        /// Its position in the list.
+        index: usize,
+        /// Light index.
+        light: usize,
+        /// View index.
+        view: usize,
+        /// Lights of the sampling.
+        lights: usize,
+        /// Views of the sampling.
+        views: usize,
+    },
+    /// A (light, view) pair listed a second time.
+    #[error("pair {index} = [{light}, {view}] appears twice")]
+    DuplicatePair {
+        /// The position of its second appearance.
+        index: usize,
+        /// Light index.
+        light: usize,
+        /// View index.
+        view: usize,
+    },
     /// A colour model problem.
     #[error(transparent)]
     Color(#[from] btf_color::Error),

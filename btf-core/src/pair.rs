@@ -69,7 +69,8 @@ impl PairSet {
     /// Checks `pairs` against a sampling of `lights × views` directions.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] naming the first pair outside the sampling or seen before.
+    /// [`Error::PairOutOfRange`] or [`Error::DuplicatePair`] for the first pair outside the
+    /// sampling or seen before.
     pub fn new(
         pairs: impl IntoIterator<Item = impl Into<Pair>>,
         lights: usize,
@@ -78,20 +79,12 @@ impl PairSet {
         let pairs: Vec<Pair> = pairs.into_iter().map(Into::into).collect();
         let mut seen = vec![false; lights * views];
         for (i, p) in pairs.iter().enumerate() {
-            if p.light >= lights || p.view >= views {
-                return Err(Error::invalid_parameter(
-                    "pair set",
-                    format!(
-                        "pair {i} = [{}, {}] is outside the {lights}×{views} sampling",
-                        p.light, p.view
-                    ),
-                ));
+            let (light, view) = (p.light, p.view);
+            if light >= lights || view >= views {
+                return Err(Error::PairOutOfRange { index: i, light, view, lights, views });
             }
             if std::mem::replace(&mut seen[p.row(lights)], true) {
-                return Err(Error::invalid_parameter(
-                    "pair set",
-                    format!("pair {i} = [{}, {}] appears twice", p.light, p.view),
-                ));
+                return Err(Error::DuplicatePair { index: i, light, view });
             }
         }
         Ok(PairSet { pairs, lights, views })
@@ -152,10 +145,18 @@ mod tests {
         let set = PairSet::new([(1, 2), (0, 0)], 2, 3).unwrap();
         assert_eq!(set.rows(), vec![5, 0]);
         assert_eq!((set.len(), set.light_count(), set.view_count()), (2, 2, 3));
-        let twice = PairSet::new([(1, 2), (0, 0), (1, 2)], 2, 3).unwrap_err().to_string();
-        assert!(twice.contains("pair 2 = [1, 2] appears twice"), "{twice}");
-        let outside = PairSet::new([(2, 0)], 2, 3).unwrap_err().to_string();
-        assert!(outside.contains("outside the 2×3 sampling"), "{outside}");
+        let twice = PairSet::new([(1, 2), (0, 0), (1, 2)], 2, 3).unwrap_err();
+        assert!(matches!(twice, Error::DuplicatePair { index: 2, light: 1, view: 2 }), "{twice:?}");
+        assert!(twice.to_string().contains("pair 2 = [1, 2] appears twice"), "{twice}");
+        let outside = PairSet::new([(0, 0), (2, 0)], 2, 3).unwrap_err();
+        assert!(
+            matches!(
+                outside,
+                Error::PairOutOfRange { index: 1, light: 2, view: 0, lights: 2, views: 3 }
+            ),
+            "{outside:?}"
+        );
+        assert!(outside.to_string().contains("outside the 2×3 light×view sampling"), "{outside}");
     }
 
     #[test]

@@ -48,6 +48,9 @@ pub enum Error {
     /// File or data problem, whichever crate it passed through.
     #[error(transparent)]
     Io(#[from] btf_core::Error),
+    /// A numerical failure, whichever crate it passed through.
+    #[error(transparent)]
+    Linalg(#[from] btf_linalg::Error),
     /// Database generation failed.
     #[error(transparent)]
     Synth(btf_synth::Error),
@@ -82,6 +85,17 @@ pub enum Error {
         /// What is wrong, with the offending value.
         reason: String,
     },
+    /// Data that do not fit together, from the model or reconstruction crate: what was
+    /// compared, what it should have been and what it was.
+    #[error("{what}: expected {expected}, found {found}")]
+    Mismatch {
+        /// What was compared.
+        what: &'static str,
+        /// What fits.
+        expected: String,
+        /// What was given.
+        found: String,
+    },
 }
 
 // One failure, one variant: an I/O failure is `Io`, a stop `Cancelled` and a bad parameter
@@ -103,8 +117,12 @@ impl From<btf_model::Error> for Error {
     fn from(e: btf_model::Error) -> Self {
         match e {
             btf_model::Error::Io(e) => Error::Io(e),
+            btf_model::Error::Linalg(e) => Error::Linalg(e),
             btf_model::Error::InvalidParameter { what, reason } => {
                 Error::InvalidParameter { what, reason }
+            }
+            btf_model::Error::Mismatch { what, expected, found } => {
+                Error::Mismatch { what, expected, found }
             }
             other => Error::Model(other),
         }
@@ -115,6 +133,7 @@ impl From<btf_sampling::Error> for Error {
     fn from(e: btf_sampling::Error) -> Self {
         match e {
             btf_sampling::Error::Io(e) => Error::Io(e),
+            btf_sampling::Error::Linalg(e) => Error::Linalg(e),
             btf_sampling::Error::Cancelled => Error::Cancelled,
             btf_sampling::Error::InvalidParameter { what, reason } => {
                 Error::InvalidParameter { what, reason }
@@ -128,9 +147,13 @@ impl From<btf_recon::Error> for Error {
     fn from(e: btf_recon::Error) -> Self {
         match e {
             btf_recon::Error::Io(e) => Error::Io(e),
+            btf_recon::Error::Linalg(e) => Error::Linalg(e),
             btf_recon::Error::Cancelled => Error::Cancelled,
             btf_recon::Error::InvalidParameter { what, reason } => {
                 Error::InvalidParameter { what, reason }
+            }
+            btf_recon::Error::Mismatch { what, expected, found } => {
+                Error::Mismatch { what, expected, found }
             }
             btf_recon::Error::Model(e) => e.into(),
             btf_recon::Error::Sampling(e) => e.into(),
@@ -160,3 +183,26 @@ impl Error {
 
 /// Result type of this crate.
 pub type Result<T> = std::result::Result<T, Error>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A mismatch or a numerical failure arrives as one variant, whether it came straight
+    /// from the model crate or through the reconstruction crate.
+    #[test]
+    fn errors_of_the_crates_below_are_flattened() {
+        let mismatch = || btf_model::Error::mismatch("project: data rows", 4, 3);
+        assert!(matches!(
+            Error::from(mismatch()),
+            Error::Mismatch { what: "project: data rows", .. }
+        ));
+        let through = btf_recon::Error::from(mismatch());
+        assert!(matches!(Error::from(through), Error::Mismatch { what: "project: data rows", .. }));
+        let linalg = || btf_linalg::Error::NoConvergence { what: "thin_svd", rows: 2, cols: 2 };
+        assert!(matches!(Error::from(btf_model::Error::Linalg(linalg())), Error::Linalg(_)));
+        assert!(matches!(Error::from(btf_recon::Error::Linalg(linalg())), Error::Linalg(_)));
+        let cancelled = btf_recon::Error::from(btf_sampling::Error::Cancelled);
+        assert!(matches!(Error::from(cancelled), Error::Cancelled));
+    }
+}

@@ -64,17 +64,17 @@ pub fn abrdf_matrix(btf: &Btf, channel: usize) -> Result<ArrayView2<'_, f32>> {
 /// [`abtf_matrix_into`] in batches for that).
 ///
 /// # Errors
-/// [`Error::Mismatch`] for a missing channel, `p == 0` or a texture smaller than one
-/// patch; [`Error::Io`] (`TooLarge`) if the matrix exceeds the memory limit.
+/// [`Error::Mismatch`] for a missing channel or a texture smaller than one patch,
+/// [`Error::InvalidParameter`] for `p == 0`; [`Error::Io`] (`TooLarge`) if the matrix exceeds the memory limit.
 pub fn abtf_matrix(btf: &Btf, channel: usize, p: usize, grid: PatchGrid) -> Result<Array2<f32>> {
     check_channel(btf, channel)?;
     let positions = patch_positions(btf.width(), btf.height(), p, grid);
     if positions.is_empty() {
-        return Err(Error::Mismatch(format!(
-            "no {p}×{p} patch fits a {}×{} texture",
-            btf.width(),
-            btf.height()
-        )));
+        return Err(Error::mismatch(
+            "abtf_matrix: texture size",
+            format!("at least {p}×{p} texels (one patch)"),
+            format!("{}×{}", btf.width(), btf.height()),
+        ));
     }
     let rows = p * p * btf.pairs();
     let count = Limits::default().check(
@@ -105,22 +105,27 @@ pub fn abtf_matrix_into(
     check_channel(btf, channel)?;
     let n = btf.pairs();
     let rows = p * p * n;
-    if p == 0 || out.dim() != (rows, positions.len()) {
-        return Err(Error::Mismatch(format!(
-            "ABTF buffer is {}×{}, {} {p}×{p} patches at {n} direction pairs need {rows}×{}",
-            out.nrows(),
-            out.ncols(),
-            positions.len(),
-            positions.len()
-        )));
+    if p == 0 {
+        return Err(Error::invalid_parameter("abtf_matrix_into", "the patch edge p is 0"));
+    }
+    if out.dim() != (rows, positions.len()) {
+        return Err(Error::mismatch(
+            "abtf_matrix_into: buffer shape",
+            format!(
+                "{rows}×{} ({} {p}×{p} patches at {n} direction pairs)",
+                positions.len(),
+                positions.len()
+            ),
+            format!("{}×{}", out.nrows(), out.ncols()),
+        ));
     }
     for (j, &(x0, y0)) in positions.iter().enumerate() {
         if x0 + p > btf.width() || y0 + p > btf.height() {
-            return Err(Error::Mismatch(format!(
-                "patch at ({x0}, {y0}) of size {p} leaves the {}×{} texture",
-                btf.width(),
-                btf.height()
-            )));
+            return Err(Error::mismatch(
+                "abtf_matrix_into: patch position",
+                format!("a {p}×{p} patch inside the {}×{} texture", btf.width(), btf.height()),
+                format!("a patch at ({x0}, {y0})"),
+            ));
         }
         let mut column = out.column_mut(j);
         match column.as_slice_mut() {
@@ -153,11 +158,11 @@ pub fn abtf_matrix_into(
 
 fn check_channel(btf: &Btf, channel: usize) -> Result<()> {
     if channel >= btf.channel_count() {
-        return Err(Error::Mismatch(format!(
-            "channel {channel} requested, the BTF has {} ({:?})",
-            btf.channel_count(),
-            btf.channel_names()
-        )));
+        return Err(Error::mismatch(
+            "channel index",
+            format!("below {} ({:?})", btf.channel_count(), btf.channel_names()),
+            channel,
+        ));
     }
     Ok(())
 }

@@ -39,13 +39,20 @@ impl EigenSpace {
         if basis.ncols() != singular_values.len()
             || mean.as_ref().is_some_and(|m| m.len() != basis.nrows())
         {
-            return Err(Error::Mismatch(format!(
-                "eigenspace with a {}×{} basis, {} singular values and a mean of length {:?}",
-                basis.nrows(),
-                basis.ncols(),
-                singular_values.len(),
-                mean.as_ref().map(|m| m.len())
-            )));
+            return Err(Error::mismatch(
+                "EigenSpace::new: singular values and mean",
+                format!(
+                    "{} singular values (the basis's columns) and a mean of {} (its rows) if any",
+                    basis.ncols(),
+                    basis.nrows()
+                ),
+                format!(
+                    "{} singular values and {}",
+                    singular_values.len(),
+                    mean.as_ref()
+                        .map_or("no mean".to_string(), |m| format!("a mean of {}", m.len()))
+                ),
+            ));
         }
         let basis =
             if basis.t().is_standard_layout() { basis } else { to_column_major(basis.view()) };
@@ -105,13 +112,18 @@ impl EigenSpace {
             });
         }
         if self.dim() != other.dim() || self.mean.is_some() != other.mean.is_some() {
-            return Err(Error::Mismatch(format!(
-                "cannot merge eigenspaces of dimension {} ({}) and {} ({})",
-                self.dim(),
-                if self.mean.is_some() { "with mean" } else { "no mean" },
-                other.dim(),
-                if other.mean.is_some() { "with mean" } else { "no mean" }
-            )));
+            let describe = |e: &EigenSpace| {
+                format!(
+                    "dimension {}, {}",
+                    e.dim(),
+                    if e.mean.is_some() { "with a mean" } else { "no mean" }
+                )
+            };
+            return Err(Error::mismatch(
+                "EigenSpace::merge: dimension and mean",
+                describe(self),
+                describe(other),
+            ));
         }
         let d = self.dim();
         let (n1, n2) = (self.samples, other.samples);
@@ -198,11 +210,11 @@ pub fn projection_error(
     data: ArrayView2<'_, f32>,
 ) -> Result<f64> {
     if data.nrows() != basis.nrows() || mean.is_some_and(|m| m.len() != basis.nrows()) {
-        return Err(Error::Mismatch(format!(
-            "{} data rows for a basis of {} rows",
-            data.nrows(),
-            basis.nrows()
-        )));
+        return Err(Error::mismatch(
+            "projection_error: data rows and mean length (the basis's rows)",
+            basis.nrows(),
+            format!("{} rows, mean {:?}", data.nrows(), mean.map(|m| m.len())),
+        ));
     }
     // Blocks of columns keep the temporary small.
     let block = 256;
@@ -268,8 +280,8 @@ fn residual_basis(u1: ArrayView2<'_, f32>, r: ArrayView2<'_, f32>) -> Result<Arr
 /// up (the same tree [`TreeMerge`] builds incrementally).
 ///
 /// # Errors
-/// [`Error::Mismatch`] for an empty list or incompatible models, and as
-/// [`EigenSpace::merge`].
+/// [`Error::InvalidParameter`] for an empty list, [`Error::Mismatch`] for incompatible
+/// models, and as [`EigenSpace::merge`].
 pub fn merge_tree(spaces: Vec<EigenSpace>, keep: usize) -> Result<EigenSpace> {
     let mut tree = TreeMerge::new(keep);
     for space in spaces {
@@ -318,10 +330,11 @@ impl TreeMerge {
     /// Merges what is left, right to left, and returns the model of everything pushed.
     ///
     /// # Errors
-    /// [`Error::Mismatch`] if nothing was pushed; as [`EigenSpace::merge`].
+    /// [`Error::InvalidParameter`] if nothing was pushed; as [`EigenSpace::merge`].
     pub fn finish(mut self) -> Result<EigenSpace> {
-        let (_, mut acc) =
-            self.stack.pop().ok_or_else(|| Error::Mismatch("merge of no eigenspaces".into()))?;
+        let (_, mut acc) = self.stack.pop().ok_or_else(|| {
+            Error::invalid_parameter("TreeMerge::finish", "no eigenspaces were pushed")
+        })?;
         while let Some((_, left)) = self.stack.pop() {
             acc = left.merge(&acc, self.keep)?;
         }
@@ -345,13 +358,11 @@ pub fn eigenspace_of_factors(
     k: usize,
 ) -> Result<EigenSpace> {
     if f.ncols() != g.nrows() {
-        return Err(Error::Mismatch(format!(
-            "factors {}×{} and {}×{} do not multiply",
-            f.nrows(),
+        return Err(Error::mismatch(
+            "eigenspace_of_factors: rows of G (the columns of F)",
             f.ncols(),
             g.nrows(),
-            g.ncols()
-        )));
+        ));
     }
     let (qf, rf) = thin_qr(f.mapv(f64::from).view())?;
     small_svd_of_product(qf, rf.view(), g.mapv(f64::from).view(), g.ncols() as u64, k)
@@ -375,22 +386,28 @@ pub fn eigenspace_of_abtf_factors(
     k: usize,
 ) -> Result<EigenSpace> {
     let kk = f.ncols();
-    if g.nrows() != kk || g.ncols() != width * height || p == 0 {
-        return Err(Error::Mismatch(format!(
-            "factors {}×{} and {}×{} for a {width}×{height} texture with patch {p}",
-            f.nrows(),
-            f.ncols(),
-            g.nrows(),
-            g.ncols()
-        )));
+    if p == 0 {
+        return Err(Error::invalid_parameter(
+            "eigenspace_of_abtf_factors",
+            "the patch edge p is 0",
+        ));
+    }
+    if g.nrows() != kk || g.ncols() != width * height {
+        return Err(Error::mismatch(
+            "eigenspace_of_abtf_factors: shape of G",
+            format!("{kk}×{} (F's columns × the {width}×{height} texels)", width * height),
+            format!("{}×{}", g.nrows(), g.ncols()),
+        ));
     }
     let p2 = p * p;
     let mut stacked = Array2::<f64>::zeros((p2 * kk, positions.len()).f());
     for (j, &(x0, y0)) in positions.iter().enumerate() {
         if x0 + p > width || y0 + p > height {
-            return Err(Error::Mismatch(format!(
-                "patch at ({x0}, {y0}) leaves the {width}×{height} texture"
-            )));
+            return Err(Error::mismatch(
+                "eigenspace_of_abtf_factors: patch position",
+                format!("a {p}×{p} patch inside the {width}×{height} texture"),
+                format!("a patch at ({x0}, {y0})"),
+            ));
         }
         for dy in 0..p {
             for dx in 0..p {

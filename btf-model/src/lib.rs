@@ -56,9 +56,17 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// Input data do not fit the model (wrong row count, channel, sampling).
-    #[error("{0}")]
-    Mismatch(String),
+    /// Data that do not fit together (row counts, channels, samplings): what was
+    /// compared, what it should have been and what it was.
+    #[error("{what}: expected {expected}, found {found}")]
+    Mismatch {
+        /// What was compared, e.g. `"project: data rows"`.
+        what: &'static str,
+        /// What fits.
+        expected: String,
+        /// What was given.
+        found: String,
+    },
     /// A parameter outside its valid range.
     #[error("{what}: invalid parameter: {reason}")]
     InvalidParameter {
@@ -85,3 +93,15 @@ pub enum Error {
 
 /// Result type of `btf-model`.
 pub type Result<T> = std::result::Result<T, Error>;
+
+impl Error {
+    /// An [`Error::Mismatch`].
+    pub fn mismatch(what: &'static str, expected: impl ToString, found: impl ToString) -> Self {
+        Error::Mismatch { what, expected: expected.to_string(), found: found.to_string() }
+    }
+
+    /// An [`Error::InvalidParameter`].
+    pub fn invalid_parameter(what: &'static str, reason: impl Into<String>) -> Self {
+        Error::InvalidParameter { what, reason: reason.into() }
+    }
+}

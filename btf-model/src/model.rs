@@ -77,11 +77,7 @@ pub trait LinearModel: Send + Sync {
     fn project(&self, data: ArrayView2<'_, f32>) -> Result<Array2<f32>> {
         let u = self.basis();
         if data.nrows() != u.nrows() {
-            return Err(Error::Mismatch(format!(
-                "data have {} rows, the model's basis {}",
-                data.nrows(),
-                u.nrows()
-            )));
+            return Err(Error::mismatch("project: data rows", u.nrows(), data.nrows()));
         }
         Ok(btf_linalg::matmul(u.t(), data))
     }
@@ -90,11 +86,11 @@ pub trait LinearModel: Send + Sync {
     fn reconstruct(&self, coefficients: ArrayView2<'_, f32>) -> Result<Array2<f32>> {
         let u = self.basis();
         if coefficients.nrows() != u.ncols() {
-            return Err(Error::Mismatch(format!(
-                "{} coefficient rows for a basis of {} vectors",
+            return Err(Error::mismatch(
+                "reconstruct: coefficient rows (one per basis vector)",
+                u.ncols(),
                 coefficients.nrows(),
-                u.ncols()
-            )));
+            ));
         }
         Ok(btf_linalg::matmul(u, coefficients))
     }
@@ -126,15 +122,15 @@ impl ChannelModel {
     ) -> Result<Self> {
         let rows = kind.texels_per_column() * lights.len() * views.len();
         if basis.nrows() != rows || basis.ncols() != singular_values.len() {
-            return Err(Error::Mismatch(format!(
-                "a {:?} basis at {}×{} directions needs {rows} rows and one singular value per column; got {}×{} and {} values",
-                kind,
-                lights.len(),
-                views.len(),
-                basis.nrows(),
-                basis.ncols(),
-                singular_values.len()
-            )));
+            return Err(Error::mismatch(
+                "ChannelModel::new: basis shape and singular values",
+                format!(
+                    "{rows} rows ({kind:?} at {}×{} directions) and one value per column",
+                    lights.len(),
+                    views.len()
+                ),
+                format!("{}×{} and {} values", basis.nrows(), basis.ncols(), singular_values.len()),
+            ));
         }
         let basis = if basis.t().is_standard_layout() {
             basis
@@ -179,11 +175,11 @@ impl ChannelModel {
     /// [`Error::Mismatch`] for a wrong length.
     pub fn with_mean(mut self, mean: Array1<f32>) -> Result<Self> {
         if mean.len() != self.basis.nrows() {
-            return Err(Error::Mismatch(format!(
-                "a mean of length {} for a basis of {} rows",
+            return Err(Error::mismatch(
+                "with_mean: mean length (the basis's rows)",
+                self.basis.nrows(),
                 mean.len(),
-                self.basis.nrows()
-            )));
+            ));
         }
         self.mean = Some(mean);
         Ok(self)

@@ -18,28 +18,28 @@ pub(crate) fn check_models(
     for (c, model) in models.iter().enumerate() {
         let want = ModelChannel::ALL[c];
         if model.channel() != want {
-            return Err(Error::Mismatch(format!(
-                "model {c} describes {}, expected {}",
+            return Err(Error::mismatch(
+                "channel models in colour-model-11 order",
+                format!("{} as model {c}", want.name()),
                 model.channel().name(),
-                want.name()
-            )));
+            ));
         }
         // Directions are compared to 1e-6 rad: samplings written to files in f32 survive.
         if !model.lights().same_directions(lights, 1e-6)
             || !model.views().same_directions(views, 1e-6)
         {
-            return Err(Error::Mismatch(format!(
-                "the {} model is defined on {}×{} directions ({} / {}), the data on {}×{} ({} / {})",
-                want.name(),
-                model.lights().len(),
-                model.views().len(),
-                model.lights().name(),
-                model.views().name(),
-                lights.len(),
-                views.len(),
-                lights.name(),
-                views.name()
-            )));
+            return Err(Error::mismatch(
+                "samplings of the data (the model's)",
+                format!(
+                    "{}×{} directions ({} / {}) of the {} model",
+                    model.lights().len(),
+                    model.views().len(),
+                    model.lights().name(),
+                    model.views().name(),
+                    want.name()
+                ),
+                format!("{}×{} ({} / {})", lights.len(), views.len(), lights.name(), views.name()),
+            ));
         }
     }
     Ok(())

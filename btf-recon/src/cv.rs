@@ -125,12 +125,16 @@ pub fn cross_validate(
     let rows = pair_rows(model, pairs)?;
     let grid = PatchGrid::new(width, height, model.kind().patch())?;
     if measured.len() != pairs.len() * grid.texels() {
-        return Err(Error::Mismatch(format!(
-            "{} measured values for {} pairs × {} texels",
+        return Err(Error::mismatch(
+            "cross-validation: measured values",
+            format!(
+                "{} ({} pairs × {} texels)",
+                pairs.len() * grid.texels(),
+                pairs.len(),
+                grid.texels()
+            ),
             measured.len(),
-            pairs.len(),
-            grid.texels()
-        )));
+        ));
     }
     let sigma: Vec<f64> = model.singular_values().iter().map(|&v| f64::from(v).abs()).collect();
     let a = measured_basis(model, &rows, Some(&sigma));

@@ -120,9 +120,17 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
-    /// Data that do not fit together (samplings, channels, sizes), with what differs.
-    #[error("{0}")]
-    Mismatch(String),
+    /// Data that do not fit together (samplings, channels, sizes): what was compared,
+    /// what it should have been and what it was.
+    #[error("{what}: expected {expected}, found {found}")]
+    Mismatch {
+        /// What was compared, e.g. `"reconstruct: measured values"`.
+        what: &'static str,
+        /// What fits.
+        expected: String,
+        /// What was given.
+        found: String,
+    },
     /// A parameter outside its valid range: which one, and why (with the offending value).
     #[error("{what}: invalid parameter: {reason}")]
     InvalidParameter {
@@ -134,7 +142,7 @@ pub enum Error {
     /// The caller's progress sink asked to stop.
     #[error("cancelled")]
     Cancelled,
-    /// From the model crate: what is not an I/O, linear-algebra or parameter error
+    /// From the model crate: what is not an I/O, linear-algebra, parameter or mismatch error
     /// (those arrive as this enum's own variants, whichever crate they passed through).
     #[error(transparent)]
     Model(btf_model::Error),
@@ -150,6 +158,11 @@ pub enum Error {
 }
 
 impl Error {
+    /// An [`Error::Mismatch`].
+    pub fn mismatch(what: &'static str, expected: impl ToString, found: impl ToString) -> Self {
+        Error::Mismatch { what, expected: expected.to_string(), found: found.to_string() }
+    }
+
     /// An [`Error::InvalidParameter`].
     pub fn invalid_parameter(what: &'static str, reason: impl Into<String>) -> Self {
         Error::InvalidParameter { what, reason: reason.into() }
@@ -165,6 +178,9 @@ impl From<btf_model::Error> for Error {
             btf_model::Error::Linalg(e) => Error::Linalg(e),
             btf_model::Error::InvalidParameter { what, reason } => {
                 Error::InvalidParameter { what, reason }
+            }
+            btf_model::Error::Mismatch { what, expected, found } => {
+                Error::Mismatch { what, expected, found }
             }
             other => Error::Model(other),
         }
@@ -201,6 +217,12 @@ mod tests {
         assert!(matches!(Error::from(btf_sampling::Error::Io(io())), Error::Io(_)));
         let bad = btf_model::Error::InvalidParameter { what: "fit", reason: "k = 0".into() };
         assert!(matches!(Error::from(bad), Error::InvalidParameter { what: "fit", .. }));
+        let mismatch = btf_model::Error::mismatch("project: data rows", 4, 3);
+        assert!(matches!(
+            Error::from(mismatch),
+            Error::Mismatch { what: "project: data rows", ref expected, ref found }
+                if expected == "4" && found == "3"
+        ));
         assert!(matches!(Error::from(btf_sampling::Error::Cancelled), Error::Cancelled));
         let other = btf_sampling::Error::Infeasible("no".into());
         assert!(matches!(Error::from(other), Error::Sampling(_)));

@@ -260,10 +260,11 @@ pub fn project_model11(
     progress: &dyn Progress,
 ) -> Result<Btf> {
     if !full.is_model11() {
-        return Err(Error::Mismatch(format!(
-            "projection needs colour model 11, the BTF has {:?}",
-            full.channel_names()
-        )));
+        return Err(Error::mismatch(
+            "project_model11: channels",
+            "colour model 11",
+            format!("{:?}", full.channel_names()),
+        ));
     }
     check_models(models, full.lights(), full.views())?;
     let mut out = full.clone();
@@ -404,10 +405,11 @@ pub fn sample_pairs<'s>(
     set.validate()?;
     let (nl, nv) = (model.lights().len(), model.views().len());
     if (set.light_count, set.view_count) != (nl, nv) {
-        return Err(Error::Mismatch(format!(
-            "the sample set indexes {}×{} light×view directions, the model has {nl}×{nv}",
-            set.light_count, set.view_count
-        )));
+        return Err(Error::mismatch(
+            "sample set: light×view directions (the model's)",
+            format!("{nl}×{nv}"),
+            format!("{}×{}", set.light_count, set.view_count),
+        ));
     }
     Ok(&set.pairs)
 }

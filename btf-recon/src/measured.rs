@@ -1,30 +1,39 @@
 //! A model seen at the measured (light, view) pairs: the rows of a sample set, and the
 //! basis and mean restricted to them, shared by the solver and its cross-validation.
 
+use btf_io::PairSet;
 use btf_model::LinearModel;
 use ndarray::{Array2, ShapeBuilder};
 
 use crate::{Error, Result};
 
+/// `pairs` as a [`PairSet`] of an `nl × nv` sampling, not empty; `what` ("sample set",
+/// "measurement") names the list in the error.
+pub(crate) fn pair_set(
+    pairs: &[(usize, usize)],
+    nl: usize,
+    nv: usize,
+    what: &'static str,
+) -> Result<PairSet> {
+    let set = PairSet::new(pairs.iter().copied(), nl, nv).map_err(|e| match e {
+        btf_io::Error::PairOutOfRange { light, view, lights, views, .. } => {
+            Error::PairOutOfRange { light, view, lights, views }
+        }
+        btf_io::Error::DuplicatePair { light, view, .. } => {
+            Error::DuplicatePair { light, view, what }
+        }
+        other => Error::Io(other),
+    })?;
+    if set.is_empty() {
+        return Err(Error::invalid_parameter("measured pairs", format!("the {what} is empty")));
+    }
+    Ok(set)
+}
+
 /// Row indices `r = v·nL + l` of a sample set, checked against the model's samplings.
 pub(crate) fn pair_rows(model: &dyn LinearModel, pairs: &[(usize, usize)]) -> Result<Vec<usize>> {
     let (nl, nv) = (model.lights().len(), model.views().len());
-    let mut seen = vec![false; nl * nv];
-    let mut rows = Vec::with_capacity(pairs.len());
-    for &(light, view) in pairs {
-        if light >= nl || view >= nv {
-            return Err(Error::PairOutOfRange { light, view, lights: nl, views: nv });
-        }
-        let r = btf_io::Pair::new(light, view).row(nl);
-        if std::mem::replace(&mut seen[r], true) {
-            return Err(Error::DuplicatePair { light, view, what: "sample set" });
-        }
-        rows.push(r);
-    }
-    if rows.is_empty() {
-        return Err(Error::invalid_parameter("measured pairs", "the sample set is empty"));
-    }
-    Ok(rows)
+    Ok(pair_set(pairs, nl, nv, "sample set")?.rows())
 }
 
 /// `(I ⊗ M) μ` of a centred model (`p²ns`, row `t·ns + i`), in f64.

@@ -64,17 +64,20 @@ fn check_same(reference: &Btf, estimate: &Btf) -> Result<()> {
         || reference.channel_names() != estimate.channel_names()
         || reference.pairs() != estimate.pairs()
     {
-        return Err(Error::Mismatch(format!(
-            "cannot compare a {}×{} BTF of {:?} at {} pairs with a {}×{} one of {:?} at {} pairs",
-            reference.width(),
-            reference.height(),
-            reference.channel_names(),
-            reference.pairs(),
-            estimate.width(),
-            estimate.height(),
-            estimate.channel_names(),
-            estimate.pairs()
-        )));
+        let describe = |b: &Btf| {
+            format!(
+                "{}×{} texels of {:?} at {} pairs",
+                b.width(),
+                b.height(),
+                b.channel_names(),
+                b.pairs()
+            )
+        };
+        return Err(Error::mismatch(
+            "compared BTFs (the reference's shape)",
+            describe(reference),
+            describe(estimate),
+        ));
     }
     Ok(())
 }
@@ -86,10 +89,11 @@ fn check_same(reference: &Btf, estimate: &Btf) -> Result<()> {
 pub fn channel_errors(reference: &Btf, estimate: &Btf) -> Result<ChannelErrors> {
     check_same(reference, estimate)?;
     if !reference.is_model11() {
-        return Err(Error::Mismatch(format!(
-            "channel errors are taken in colour model 11; the BTF has {:?}",
-            reference.channel_names()
-        )));
+        return Err(Error::mismatch(
+            "channel_errors: channels",
+            "colour model 11",
+            format!("{:?}", reference.channel_names()),
+        ));
     }
     let plane = reference.texels() * reference.pairs();
     let e = |c: usize| {
@@ -235,15 +239,23 @@ pub fn compare_rgb(reference: &Btf, estimate: &Btf) -> Result<RgbComparison> {
         && estimate.channel_count() == 3
         && !estimate.is_model11();
     if !same {
-        return Err(Error::Mismatch(format!(
-            "cannot compare a {}×{} BTF of {:?} with a {}×{} estimate of {:?} in linear RGB",
-            reference.width(),
-            reference.height(),
-            reference.channel_names(),
-            estimate.width(),
-            estimate.height(),
-            estimate.channel_names()
-        )));
+        return Err(Error::mismatch(
+            "compare_rgb: the estimate",
+            format!(
+                "linear RGB of {}×{} texels at {} pairs, as the reference of {:?}",
+                reference.width(),
+                reference.height(),
+                reference.pairs(),
+                reference.channel_names()
+            ),
+            format!(
+                "{:?} of {}×{} texels at {} pairs",
+                estimate.channel_names(),
+                estimate.width(),
+                estimate.height(),
+                estimate.pairs()
+            ),
+        ));
     }
     let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
     for_rgb_blocks(reference, estimate, |r, _| {
@@ -333,25 +345,32 @@ pub fn projection_error(
     progress: &dyn btf_io::Progress,
 ) -> Result<f64> {
     if !truth.is_model11() || channel >= 3 {
-        return Err(Error::Mismatch(format!(
-            "projection errors are taken per colour-model-11 channel (0–2); the BTF has {:?}, channel {channel} was asked for",
-            truth.channel_names()
-        )));
+        return Err(Error::mismatch(
+            "projection_error: channel",
+            "one of the three colour-model-11 channels (0–2)",
+            format!("channel {channel} of {:?}", truth.channel_names()),
+        ));
     }
     let want = btf_color::ModelChannel::ALL[channel];
     if model.channel() != want
         || !model.lights().same_directions(truth.lights(), 1e-6)
         || !model.views().same_directions(truth.views(), 1e-6)
     {
-        return Err(Error::Mismatch(format!(
-            "a {} model on {}×{} directions cannot project the {} channel of a BTF on {}×{}",
-            model.channel().name(),
-            model.lights().len(),
-            model.views().len(),
-            want.name(),
-            truth.lights().len(),
-            truth.views().len()
-        )));
+        return Err(Error::mismatch(
+            "projection_error: the model",
+            format!(
+                "a {} model on {}×{} directions",
+                want.name(),
+                truth.lights().len(),
+                truth.views().len()
+            ),
+            format!(
+                "a {} model on {}×{}",
+                model.channel().name(),
+                model.lights().len(),
+                model.views().len()
+            ),
+        ));
     }
     let plane = truth.texels() * truth.pairs();
     let mut buf = vec![0.0f32; plane];
@@ -403,7 +422,11 @@ pub fn difference_map(
 ) -> Result<Array2<f32>> {
     check_same(reference, estimate)?;
     if reference.channel_count() < 3 {
-        return Err(Error::Mismatch("a difference image needs three channels".into()));
+        return Err(Error::mismatch(
+            "difference_map: channels",
+            "three",
+            reference.channel_count(),
+        ));
     }
     let (nl, nv) = (reference.lights().len(), reference.views().len());
     if light >= nl || view >= nv {

@@ -406,13 +406,15 @@ impl<'m> Reconstructor<'m> {
         check_grid(self.model, grid)?;
         let (ns, m, n) = (self.pairs.len(), grid.texels(), self.model.pairs());
         if measured.len() != ns * m || out.len() != n * m {
-            return Err(Error::Mismatch(format!(
-                "reconstruction of {m} texels from {ns} pairs to {n} pairs needs {} measured and {} output values, got {} and {}",
-                ns * m,
-                n * m,
-                measured.len(),
-                out.len()
-            )));
+            return Err(Error::mismatch(
+                "reconstruct: measured and output values",
+                format!(
+                    "{} and {} ({m} texels, {ns} pairs measured, {n} pairs out)",
+                    ns * m,
+                    n * m
+                ),
+                format!("{} and {}", measured.len(), out.len()),
+            ));
         }
         patches::blend_patches(
             grid,
@@ -446,12 +448,11 @@ pub fn project_into(
     check_grid(model, grid)?;
     let (n, m) = (model.pairs(), grid.texels());
     if full.len() != n * m || out.len() != n * m {
-        return Err(Error::Mismatch(format!(
-            "projection of {m} texels at {n} pairs needs {} values in and out, got {} and {}",
-            n * m,
-            full.len(),
-            out.len()
-        )));
+        return Err(Error::mismatch(
+            "project: values in and out",
+            format!("{} each ({m} texels at {n} pairs)", n * m),
+            format!("{} and {}", full.len(), out.len()),
+        ));
     }
     let u = model.basis();
     // μ + UUᵀ(b − μ) = UUᵀb + (μ − UUᵀμ).
@@ -490,13 +491,11 @@ fn centering(
 
 fn check_grid(model: &dyn LinearModel, grid: PatchGrid) -> Result<()> {
     if grid.patch() != model.kind().patch() {
-        return Err(Error::Mismatch(format!(
-            "a {:?} model needs {}×{} patches, the grid has {}",
-            model.kind(),
-            model.kind().patch(),
-            model.kind().patch(),
-            grid.patch()
-        )));
+        return Err(Error::mismatch(
+            "patch grid edge",
+            format!("{} (a {:?} model)", model.kind().patch(), model.kind()),
+            grid.patch(),
+        ));
     }
     Ok(())
 }
@@ -520,11 +519,11 @@ fn check_lambda(l: f64) -> Result<()> {
 fn prior_scale(model: &dyn LinearModel) -> Result<Vec<f64>> {
     let s: Vec<f64> = model.singular_values().iter().map(|&v| f64::from(v).abs()).collect();
     if s.len() != model.components() {
-        return Err(Error::Mismatch(format!(
-            "the model has {} basis vectors but {} singular values",
+        return Err(Error::mismatch(
+            "ridge: singular values (one per basis vector)",
             model.components(),
-            s.len()
-        )));
+            s.len(),
+        ));
     }
     if s.iter().all(|&v| v == 0.0 || !v.is_finite()) {
         return Err(Error::invalid_parameter(
@@ -538,11 +537,11 @@ fn prior_scale(model: &dyn LinearModel) -> Result<Vec<f64>> {
 /// `measured` (`ns × m`) copied into a texel-major vector.
 pub(crate) fn texel_major(measured: ArrayView2<'_, f32>, ns: usize, m: usize) -> Result<Vec<f32>> {
     if measured.dim() != (ns, m) {
-        return Err(Error::Mismatch(format!(
-            "measured values are {}×{}, the sample set and texture need {ns}×{m}",
-            measured.nrows(),
-            measured.ncols()
-        )));
+        return Err(Error::mismatch(
+            "measured values (pairs × texels)",
+            format!("{ns}×{m}"),
+            format!("{}×{}", measured.nrows(), measured.ncols()),
+        ));
     }
     Ok(measured.t().iter().copied().collect())
 }

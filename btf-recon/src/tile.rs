@@ -147,13 +147,16 @@ impl ReconTile {
     ) -> Result<Self> {
         let rows = tile_rows(height, index, count)?;
         if band.height() != rows.len() {
-            return Err(Error::Mismatch(format!(
-                "tile {index} of {count} holds rows {}..{} ({} rows), the band has {}",
-                rows.start,
-                rows.end,
-                rows.len(),
-                band.height()
-            )));
+            return Err(Error::mismatch(
+                "tile band height",
+                format!(
+                    "{} rows (rows {}..{}, tile {index} of {count})",
+                    rows.len(),
+                    rows.start,
+                    rows.end
+                ),
+                band.height(),
+            ));
         }
         let header = TileHeader {
             index,

@@ -49,9 +49,10 @@ impl ToPyErr for btf_io::Error {
             | btf_io::Error::Unsupported { .. }
             | btf_io::Error::Refused { .. } => os_error(message, None),
             btf_io::Error::TooLarge { .. } => PyMemoryError::new_err(message),
-            btf_io::Error::InvalidParameter { .. } | btf_io::Error::Color(_) => {
-                PyValueError::new_err(message)
-            }
+            btf_io::Error::InvalidParameter { .. }
+            | btf_io::Error::PairOutOfRange { .. }
+            | btf_io::Error::DuplicatePair { .. }
+            | btf_io::Error::Color(_) => PyValueError::new_err(message),
             _ => PyRuntimeError::new_err(message),
         }
     }
@@ -62,7 +63,7 @@ impl ToPyErr for btf_model::Error {
         match self {
             btf_model::Error::Io(e) => e.to_py_err(),
             e @ btf_model::Error::File { .. } => os_error(e.to_string(), None),
-            e @ (btf_model::Error::Mismatch(_) | btf_model::Error::InvalidParameter { .. }) => {
+            e @ (btf_model::Error::Mismatch { .. } | btf_model::Error::InvalidParameter { .. }) => {
                 PyValueError::new_err(e.to_string())
             }
             e => PyRuntimeError::new_err(e.to_string()),
@@ -99,7 +100,7 @@ impl ToPyErr for btf_recon::Error {
             | E::UnmatchedDirection { .. }
             | E::AmbiguousImages { .. }
             | E::TextureTooSmall { .. }
-            | E::Mismatch(_)
+            | E::Mismatch { .. }
             | E::InvalidParameter { .. }) => PyValueError::new_err(e.to_string()),
             e => PyRuntimeError::new_err(e.to_string()),
         }

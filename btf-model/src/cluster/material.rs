@@ -106,9 +106,11 @@ pub(super) fn fit_material_inner(
             if let Some((sl, sv)) = &samplings
                 && !(sl.same_directions(l, 1e-9) && sv.same_directions(v, 1e-9))
             {
-                return Err(Error::Mismatch(format!(
-                    "material {name}: its samplings differ from its checkpoints'"
-                )));
+                return Err(Error::mismatch(
+                    "fit_material: samplings",
+                    "the directions of the material's checkpoints",
+                    format!("other directions in material {name}"),
+                ));
             }
             samplings = Some((l.clone(), v.clone()));
             data = Some(loaded);
@@ -241,10 +243,11 @@ fn fit_channel(
                     let positions =
                         patch_positions(f.width, f.height, patch, PatchGrid::NonOverlapping);
                     if positions.is_empty() {
-                        return Err(Error::Mismatch(format!(
-                            "no {patch}×{patch} patch fits a {}×{} texture",
-                            f.width, f.height
-                        )));
+                        return Err(Error::mismatch(
+                            "fit_material: texture size",
+                            format!("at least {patch}×{patch} texels (one patch)"),
+                            format!("{}×{}", f.width, f.height),
+                        ));
                     }
                     eigenspace_of_abtf_factors(
                         p.u.view(),
@@ -337,9 +340,31 @@ fn load(
                 .iter()
                 .all(|p| p.u.nrows() == n && p.sxv.nrows() == m && p.u.ncols() == p.sxv.ncols());
         if !ok {
-            return Err(Error::Mismatch(format!(
-                "material {name}: the source's factors are not three colour-model-11 channels of {n} direction pairs × {m} texels"
-            )));
+            let planes: Vec<String> = f
+                .planes
+                .iter()
+                .map(|p| {
+                    format!(
+                        "{}×{} and {}×{}",
+                        p.u.nrows(),
+                        p.u.ncols(),
+                        p.sxv.nrows(),
+                        p.sxv.ncols()
+                    )
+                })
+                .collect();
+            return Err(Error::mismatch(
+                "fit_material: the source's factors",
+                format!(
+                    "three colour-model-11 channels of U n×k and SxV m×k, n = {n} direction pairs, m = {m} texels"
+                ),
+                format!(
+                    "{} in {:?}, U and SxV {} in material {name}",
+                    f.planes.len(),
+                    f.color_model,
+                    planes.join("; ")
+                ),
+            ));
         }
         log::info!(
             "{name}: factored path, {}×{} texels, K = {:?}, loaded in {:.1} s",
@@ -353,10 +378,11 @@ fn load(
     let mut b = source.load(index)?;
     if !b.is_model11() {
         if b.channel_count() != 3 {
-            return Err(Error::Mismatch(format!(
-                "material {name} has channels {:?}; linear RGB or colour model 11 is needed",
-                b.channel_names()
-            )));
+            return Err(Error::mismatch(
+                "fit_material: channels",
+                "linear RGB or colour model 11",
+                format!("{:?} in material {name}", b.channel_names()),
+            ));
         }
         b.encode_model11()?;
     }

@@ -17,8 +17,9 @@ use super::*;
 /// headers are read up front, each basis is loaded when its turn comes.
 ///
 /// # Errors
-/// [`Error::Mismatch`] if no checkpoints are found, some materials or channels are
-/// missing, or the checkpoints disagree in parameters or samplings; as [`Checkpoint::load`].
+/// [`Error::File`] if no checkpoints are found, some materials or channels are missing
+/// or doubled, or the checkpoints disagree in parameters or samplings; as
+/// [`Checkpoint::load`].
 pub fn merge_checkpoints(dir: &Path, keep: Option<usize>) -> Result<ClusterModel> {
     let mut heads = Vec::new();
     for path in btf_io::list_files(dir)? {
@@ -28,10 +29,10 @@ pub fn merge_checkpoints(dir: &Path, keep: Option<usize>) -> Result<ClusterModel
         }
     }
     let Some((first, first_path)) = heads.first().map(|(h, p)| (h.clone(), p.clone())) else {
-        return Err(Error::Mismatch(format!(
-            "no checkpoints (*.safetensors) in {}",
-            dir.display()
-        )));
+        return Err(Error::File {
+            path: dir.to_path_buf(),
+            what: "holds no checkpoints (*.safetensors)".into(),
+        });
     };
     let total = first.total;
     let mut slots: Vec<[Option<PathBuf>; 3]> = vec![[None, None, None]; total];
@@ -45,19 +46,20 @@ pub fn merge_checkpoints(dir: &Path, keep: Option<usize>) -> Result<ClusterModel
             && h.lights.same_directions(&first.lights, 1e-9)
             && h.views.same_directions(&first.views, 1e-9);
         if !same_run || h.index >= total {
-            return Err(Error::Mismatch(format!(
-                "{} and {} come from different runs (parameters, samplings or material count differ)",
-                path.display(),
-                first_path.display()
-            )));
+            return Err(Error::File {
+                path: path.clone(),
+                what: format!(
+                    "comes from another run than {} (parameters, samplings or material count differ)",
+                    first_path.display()
+                ),
+            });
         }
         let slot = &mut slots[h.index][h.channel.index()];
         if slot.is_some() {
-            return Err(Error::Mismatch(format!(
-                "two checkpoints for material {} {}",
-                h.index,
-                h.channel.name()
-            )));
+            return Err(Error::File {
+                path: path.clone(),
+                what: format!("a second checkpoint for material {} {}", h.index, h.channel.name()),
+            });
         }
         *slot = Some(path.clone());
         names[h.index] = h.material.clone();
@@ -73,13 +75,15 @@ pub fn merge_checkpoints(dir: &Path, keep: Option<usize>) -> Result<ClusterModel
         })
         .collect();
     if !missing.is_empty() {
-        return Err(Error::Mismatch(format!(
-            "{} of {} checkpoints missing in {} (material:channel {}); rerun those jobs",
-            missing.len(),
-            3 * total,
-            dir.display(),
-            missing.join(", ")
-        )));
+        return Err(Error::File {
+            path: dir.to_path_buf(),
+            what: format!(
+                "{} of {} checkpoints missing (material:channel {}); rerun those jobs",
+                missing.len(),
+                3 * total,
+                missing.join(", ")
+            ),
+        });
     }
     let mut params = first.params.clone();
     if let Some(k) = keep {

@@ -33,7 +33,8 @@ pub enum FitOutcome {
 /// [`FitOutcome::Stopped`].
 ///
 /// # Errors
-/// [`Error::Mismatch`] for an empty source or materials with different samplings; as
+/// [`Error::InvalidParameter`] for an empty source, [`Error::Mismatch`] for materials with
+/// different samplings; as
 /// [`fit_material`].
 pub fn fit_cluster(
     source: &dyn MaterialSource,
@@ -43,7 +44,7 @@ pub fn fit_cluster(
     params.check()?;
     let total = source.len();
     if total == 0 {
-        return Err(Error::Mismatch("the material source is empty".into()));
+        return Err(Error::invalid_parameter("fit_cluster", "the material source is empty"));
     }
     if params.checkpoint_dir.is_none() {
         log::debug!("no checkpoint folder: an interrupted fit starts again from the beginning");
@@ -69,14 +70,16 @@ pub fn fit_cluster(
             None => samplings = Some((fit.lights.clone(), fit.views.clone())),
             Some((l, v)) => {
                 if !(l.same_directions(&fit.lights, 1e-9) && v.same_directions(&fit.views, 1e-9)) {
-                    return Err(Error::Mismatch(format!(
-                        "material {} is sampled at {}×{} directions, the first material at {}×{} (or at other directions)",
-                        fit.name,
-                        fit.lights.len(),
-                        fit.views.len(),
-                        l.len(),
-                        v.len()
-                    )));
+                    return Err(Error::mismatch(
+                        "fit_cluster: samplings of every material",
+                        format!("the first material's {}×{} directions", l.len(), v.len()),
+                        format!(
+                            "{}×{} or other directions in material {}",
+                            fit.lights.len(),
+                            fit.views.len(),
+                            fit.name
+                        ),
+                    ));
                 }
             }
         }

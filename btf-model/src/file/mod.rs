@@ -119,12 +119,22 @@ impl ClusterModel {
                 || model.views() != first.views()
                 || model.mean().is_some() != first.mean().is_some()
             {
-                return Err(Error::Mismatch(format!(
-                    "cluster model channels must be log_y, u_over_y, v_over_y with one kind, sampling and mean setting; channel {} is {:?} {:?}",
-                    c.name(),
-                    model.channel(),
-                    model.kind()
-                )));
+                return Err(Error::mismatch(
+                    "cluster model channel",
+                    format!(
+                        "{} of kind {:?} on the first channel's samplings, with a mean if it has one",
+                        c.name(),
+                        first.kind()
+                    ),
+                    format!(
+                        "{} of kind {:?} on {}×{} directions{}",
+                        model.channel().name(),
+                        model.kind(),
+                        model.lights().len(),
+                        model.views().len(),
+                        if model.mean().is_some() { " with a mean" } else { " without a mean" }
+                    ),
+                ));
             }
         }
         let info = ModelInfo {
@@ -246,22 +256,29 @@ impl ClusterModel {
     /// [`Error::Mismatch`] if the models differ in kind, sampling or mean setting;
     /// as [`crate::EigenSpace::merge`].
     pub fn merge(models: &[ClusterModel], keep: usize) -> Result<ClusterModel> {
-        let first = models.first().ok_or_else(|| Error::Mismatch("merge of no models".into()))?;
+        let first = models
+            .first()
+            .ok_or_else(|| Error::invalid_parameter("ClusterModel::merge", "no models to merge"))?;
         for m in models {
             if m.info.kind != first.info.kind
                 || !m.info.lights.same_directions(&first.info.lights, 1e-9)
                 || !m.info.views.same_directions(&first.info.views, 1e-9)
                 || m.info.mean != first.info.mean
             {
-                return Err(Error::Mismatch(format!(
-                    "models differ in kind, sampling or mean: {:?} {}×{} vs {:?} {}×{}",
-                    m.info.kind,
-                    m.info.lights.len(),
-                    m.info.views.len(),
-                    first.info.kind,
-                    first.info.lights.len(),
-                    first.info.views.len()
-                )));
+                let describe = |i: &ModelInfo| {
+                    format!(
+                        "{:?} on {}×{} directions, mean {}",
+                        i.kind,
+                        i.lights.len(),
+                        i.views.len(),
+                        i.mean
+                    )
+                };
+                return Err(Error::mismatch(
+                    "ClusterModel::merge: kind, samplings and mean of every model",
+                    describe(&first.info),
+                    describe(&m.info),
+                ));
             }
         }
         let mut channels = Vec::with_capacity(3);

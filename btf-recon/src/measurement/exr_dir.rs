@@ -41,11 +41,12 @@ impl Measurement {
         let m = w * h;
         for e in &set.entries {
             if e.image.dim() != (nc, h, w) {
-                return Err(Error::Mismatch(format!(
-                    "{}: image is {:?}, the manifest says {nc} channels of {w}×{h}",
-                    dir.join(&e.file).display(),
-                    e.image.dim()
-                )));
+                let (c, ih, iw) = e.image.dim();
+                return Err(Error::mismatch(
+                    "exr-dir image (the manifest's shape)",
+                    format!("{nc} channels of {w}×{h}"),
+                    format!("{c} channels of {iw}×{ih} in {}", dir.join(&e.file).display()),
+                ));
             }
         }
         let mut data = vec![0.0f32; nc * m * ns];
@@ -86,8 +87,10 @@ impl Measurement {
     /// [`Error::Io`] if writing fails or `dir` is refused.
     pub fn write_exr_dir(&self, dir: &Path, options: &ExrDirOptions) -> Result<Manifest> {
         if self.is_model11() {
-            return Err(Error::Mismatch(
-                "an exr-dir holds linear images; decode colour model 11 first".into(),
+            return Err(Error::mismatch(
+                "write_exr_dir: channels (decode colour model 11 first)",
+                "linear images",
+                format!("colour model 11 {:?}", self.channels),
             ));
         }
         btf_io::build_exr_dir(dir, |dir| self.write_exr_images(dir, options))
@@ -189,9 +192,9 @@ fn nearest(
     which: &'static str,
     tol: f64,
 ) -> Result<usize> {
-    let (i, angle) = s
-        .nearest(d)
-        .ok_or_else(|| Error::Mismatch(format!("the model's {which} sampling is empty")))?;
+    let (i, angle) = s.nearest(d).ok_or_else(|| {
+        Error::invalid_parameter("sampling", format!("the model's {which} sampling is empty"))
+    })?;
     let angle_deg = angle.to_degrees();
     if angle_deg > tol {
         let [theta_deg, phi_deg] = d.degrees();

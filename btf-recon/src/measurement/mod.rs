@@ -3,12 +3,13 @@
 
 mod exr_dir;
 
-use btf_io::{Btf, Sampling};
+use btf_io::{Btf, Pair, Sampling};
 use ndarray::{Array2, ArrayView2, ShapeBuilder};
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 
+use crate::measured::pair_set;
 use crate::{Error, Result};
 
 pub use exr_dir::{DEFAULT_DIRECTION_TOLERANCE_DEG, match_directions};
@@ -76,15 +77,18 @@ impl Measurement {
         channels: Vec<String>,
         data: Vec<f32>,
     ) -> Result<Self> {
-        check_pairs(&pairs, lights.len(), views.len(), "measurement")?;
+        pair_set(&pairs, lights.len(), views.len(), "measurement")?;
         let want = channels.len() * width * height * pairs.len();
         if data.len() != want || channels.is_empty() || width == 0 || height == 0 {
-            return Err(Error::Mismatch(format!(
-                "a {width}×{height} measurement of {} channels at {} pairs needs {want} values, got {}",
-                channels.len(),
-                pairs.len(),
-                data.len()
-            )));
+            return Err(Error::mismatch(
+                "Measurement::new: values",
+                format!(
+                    "{want}, at least one ({width}×{height} texels, {} channels, {} pairs)",
+                    channels.len(),
+                    pairs.len()
+                ),
+                data.len(),
+            ));
         }
         Ok(Measurement { width, height, lights, views, pairs, channels, data })
     }
@@ -96,12 +100,11 @@ impl Measurement {
     /// Bad pairs as [`Measurement::from_data`], [`Error::InvalidParameter`] for bad noise.
     pub fn simulate(full: &Btf, pairs: &[(usize, usize)], noise: Option<&Noise>) -> Result<Self> {
         let (nl, nv) = (full.lights().len(), full.views().len());
-        check_pairs(pairs, nl, nv, "sample set")?;
+        let rows = pair_set(pairs, nl, nv, "sample set")?.rows();
         if let Some(noise) = noise {
             noise.check()?;
         }
         let (ns, m, n, nc) = (pairs.len(), full.texels(), full.pairs(), full.channel_count());
-        let rows: Vec<usize> = pairs.iter().map(|&(l, v)| v * nl + l).collect();
         let mut data = vec![0.0f32; nc * m * ns];
         let src = full.data();
         data.par_chunks_mut(ns).enumerate().for_each(|(ct, dst)| {
@@ -254,10 +257,11 @@ impl Measurement {
     /// [`Error::Mismatch`] unless there are three non-model-11 channels.
     pub fn encode_model11(&mut self) -> Result<()> {
         if self.channels.len() != 3 || self.is_model11() {
-            return Err(Error::Mismatch(format!(
-                "colour model 11 needs three linear RGB channels, the measurement has {:?}",
-                self.channels
-            )));
+            return Err(Error::mismatch(
+                "encode_model11: channels",
+                "three linear RGB channels",
+                format!("{:?}", self.channels),
+            ));
         }
         let plane = self.texels() * self.pairs.len();
         let (r, rest) = self.data.split_at_mut(plane);
@@ -274,16 +278,17 @@ impl Measurement {
     /// [`Error::MissingPair`] for a pair that was not measured, bad pairs as
     /// [`Measurement::from_data`].
     pub fn reordered(&self, pairs: &[(usize, usize)]) -> Result<Measurement> {
-        check_pairs(pairs, self.lights.len(), self.views.len(), "sample set")?;
+        let wanted = pair_set(pairs, self.lights.len(), self.views.len(), "sample set")?;
         let nl = self.lights.len();
         let mut index = vec![usize::MAX; nl * self.views.len()];
-        for (i, &(l, v)) in self.pairs.iter().enumerate() {
-            index[v * nl + l] = i;
+        for (i, &p) in self.pairs.iter().enumerate() {
+            index[Pair::from(p).row(nl)] = i;
         }
-        let map: Vec<usize> = pairs
+        let map: Vec<usize> = wanted
+            .pairs()
             .iter()
-            .map(|&(light, view)| match index[view * nl + light] {
-                usize::MAX => Err(Error::MissingPair { light, view }),
+            .map(|p| match index[p.row(nl)] {
+                usize::MAX => Err(Error::MissingPair { light: p.light, view: p.view }),
                 i => Ok(i),
             })
             .collect::<Result<_>>()?;
@@ -309,22 +314,6 @@ impl Measurement {
             data: Vec::new(),
         }
     }
-}
-
-fn check_pairs(pairs: &[(usize, usize)], nl: usize, nv: usize, what: &'static str) -> Result<()> {
-    let mut seen = vec![false; nl * nv];
-    for &(light, view) in pairs {
-        if light >= nl || view >= nv {
-            return Err(Error::PairOutOfRange { light, view, lights: nl, views: nv });
-        }
-        if std::mem::replace(&mut seen[view * nl + light], true) {
-            return Err(Error::DuplicatePair { light, view, what });
-        }
-    }
-    if pairs.is_empty() {
-        return Err(Error::invalid_parameter("measurement", format!("the {what} is empty")));
-    }
-    Ok(())
 }
 
 /// Adds noise to `[channel][texel][sample]` data; one ChaCha stream per (sample, channel).

@@ -32,6 +32,7 @@ fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
                 "btf-recon",
                 "btf-render",
                 "btf-io",
+                "btf-linalg",
             ][..],
         ),
         (
