@@ -19,9 +19,8 @@
 
 use std::time::{Duration, Instant};
 
-use btf_io::{
-    Btf, ChannelFactors, DfmfFactors, FileSource, MaterialSource, Metadata, ReadOptions, Sampling,
-};
+use btf_core::{Btf, ChannelFactors, DfmfFactors, MaterialSource, Metadata, Sampling};
+use btf_io::{FileSource, ReadOptions};
 use btf_model::{
     ClusterFitParams, EigenSpace, EmPcaParams, Fitter, ModelKind, RandomizedSvdParams, fit_material,
 };
@@ -308,7 +307,7 @@ impl MaterialSource for Dense {
     fn name(&self, index: usize) -> String {
         self.0.name(index)
     }
-    fn load(&self, index: usize) -> btf_io::Result<Btf> {
+    fn load(&self, index: usize) -> btf_core::Result<Btf> {
         self.0.load(index)
     }
 }

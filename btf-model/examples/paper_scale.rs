@@ -17,7 +17,7 @@
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
-use btf_io::{Btf, Flow, Limits, MaterialSource, Progress, Sampling};
+use btf_core::{Btf, Flow, Limits, MaterialSource, Progress, Sampling};
 use btf_model::{ClusterFitParams, FitOutcome, fit_cluster};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -35,7 +35,7 @@ impl MaterialSource for Synthetic {
     fn name(&self, index: usize) -> String {
         format!("synthetic{:02}", index + 1)
     }
-    fn load(&self, index: usize) -> btf_io::Result<Btf> {
+    fn load(&self, index: usize) -> btf_core::Result<Btf> {
         let t = Instant::now();
         let d = &self.dome;
         let mut btf = Btf::zeros(

@@ -6,14 +6,14 @@
 //!   rows with row index `t·n + r`, `t = dy·p + dx`, `r = v·nL + l` (as [`crate::ModelKind`]).
 //!   Patches are addressed by their top-left texel `(x, y)`.
 
-use btf_io::{Btf, Limits};
+use btf_core::{Btf, Limits};
 use ndarray::{Array2, ArrayView1, ArrayView2, ArrayViewMut2, ShapeBuilder};
 
 use crate::{Error, Result};
 
-/// Which patch positions an ABTF matrix holds.
+/// Which patch positions an ABTF matrix holds: the layout of patches over a texture.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum PatchGrid {
+pub enum PatchLayout {
     /// Non-overlapping `p×p` tiles from the top-left texel: `⌊W/p⌋·⌊H/p⌋` patches, the
     /// right and bottom remainders unused (a 128² crop with p = 3 gives 42·42 = 1764).
     /// For fitting (method.md §3).
@@ -31,17 +31,17 @@ pub fn patch_positions(
     width: usize,
     height: usize,
     p: usize,
-    grid: PatchGrid,
+    layout: PatchLayout,
 ) -> Vec<(usize, usize)> {
     if p == 0 || width < p || height < p {
         return Vec::new();
     }
-    match grid {
-        PatchGrid::NonOverlapping => {
+    match layout {
+        PatchLayout::NonOverlapping => {
             let (nx, ny) = (width / p, height / p);
             (0..ny).flat_map(|j| (0..nx).map(move |i| (i * p, j * p))).collect()
         }
-        PatchGrid::Every => {
+        PatchLayout::Every => {
             let (nx, ny) = (width - p + 1, height - p + 1);
             (0..ny).flat_map(|y| (0..nx).map(move |x| (x, y))).collect()
         }
@@ -60,15 +60,20 @@ pub fn abrdf_matrix(btf: &Btf, channel: usize) -> Result<ArrayView2<'_, f32>> {
 
 /// The ABTF matrix of one channel: `p²·n × patches`, column-major, patches as listed by
 /// [`patch_positions`]. The allocation is checked against [`Limits::default`] first (at
-/// 128² texels and 151² directions the `Every` grid needs 13 GB: use
+/// 128² texels and 151² directions the `Every` layout needs 13 GB: use
 /// [`abtf_matrix_into`] in batches for that).
 ///
 /// # Errors
 /// [`Error::Mismatch`] for a missing channel or a texture smaller than one patch,
 /// [`Error::InvalidParameter`] for `p == 0`; [`Error::Io`] (`TooLarge`) if the matrix exceeds the memory limit.
-pub fn abtf_matrix(btf: &Btf, channel: usize, p: usize, grid: PatchGrid) -> Result<Array2<f32>> {
+pub fn abtf_matrix(
+    btf: &Btf,
+    channel: usize,
+    p: usize,
+    layout: PatchLayout,
+) -> Result<Array2<f32>> {
     check_channel(btf, channel)?;
-    let positions = patch_positions(btf.width(), btf.height(), p, grid);
+    let positions = patch_positions(btf.width(), btf.height(), p, layout);
     if positions.is_empty() {
         return Err(Error::mismatch(
             "abtf_matrix: texture size",
@@ -170,7 +175,7 @@ fn check_channel(btf: &Btf, channel: usize) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use btf_io::Sampling;
+    use btf_core::Sampling;
 
     fn numbered(w: usize, h: usize) -> Btf {
         let s = Sampling::regular_hemisphere(1, 3);
@@ -183,11 +188,11 @@ mod tests {
 
     #[test]
     fn positions_match_the_paper_counts() {
-        assert_eq!(patch_positions(128, 128, 3, PatchGrid::NonOverlapping).len(), 42 * 42);
-        assert_eq!(patch_positions(128, 128, 3, PatchGrid::Every).len(), 126 * 126);
-        assert_eq!(patch_positions(7, 5, 3, PatchGrid::NonOverlapping), vec![(0, 0), (3, 0)]);
-        assert_eq!(patch_positions(4, 3, 3, PatchGrid::Every), vec![(0, 0), (1, 0)]);
-        assert!(patch_positions(2, 9, 3, PatchGrid::Every).is_empty());
+        assert_eq!(patch_positions(128, 128, 3, PatchLayout::NonOverlapping).len(), 42 * 42);
+        assert_eq!(patch_positions(128, 128, 3, PatchLayout::Every).len(), 126 * 126);
+        assert_eq!(patch_positions(7, 5, 3, PatchLayout::NonOverlapping), vec![(0, 0), (3, 0)]);
+        assert_eq!(patch_positions(4, 3, 3, PatchLayout::Every), vec![(0, 0), (1, 0)]);
+        assert!(patch_positions(2, 9, 3, PatchLayout::Every).is_empty());
     }
 
     #[test]
@@ -203,8 +208,8 @@ mod tests {
         let btf = numbered(7, 5);
         let n = btf.pairs();
         let p = 2;
-        let m = abtf_matrix(&btf, 1, p, PatchGrid::Every).unwrap();
-        let pos = patch_positions(7, 5, p, PatchGrid::Every);
+        let m = abtf_matrix(&btf, 1, p, PatchLayout::Every).unwrap();
+        let pos = patch_positions(7, 5, p, PatchLayout::Every);
         assert_eq!(m.dim(), (p * p * n, 6 * 4));
         for (j, &(x0, y0)) in pos.iter().enumerate() {
             for dy in 0..p {
@@ -232,7 +237,7 @@ mod tests {
         assert!(abtf_matrix_into(&btf, 0, 3, &[(2, 0)], buf.view_mut()).is_err());
         assert!(abtf_matrix_into(&btf, 0, 3, &[(1, 1), (0, 0)], buf.view_mut()).is_err());
         abtf_matrix_into(&btf, 0, 3, &[(1, 1)], buf.view_mut()).unwrap();
-        assert!(abtf_matrix(&btf, 0, 5, PatchGrid::NonOverlapping).is_err());
-        assert!(abtf_matrix(&btf, 0, 0, PatchGrid::NonOverlapping).is_err());
+        assert!(abtf_matrix(&btf, 0, 5, PatchLayout::NonOverlapping).is_err());
+        assert!(abtf_matrix(&btf, 0, 0, PatchLayout::NonOverlapping).is_err());
     }
 }

@@ -9,7 +9,7 @@
 //!
 //! The pieces, in the order a fit uses them:
 //! - data: [`abrdf_matrix`] (a zero-copy view), [`abtf_matrix`] / [`abtf_matrix_into`]
-//!   over a [`PatchGrid`];
+//!   over a [`PatchLayout`];
 //! - fitters: [`Fitter`] (EM-PCA, exact SVD, randomized SVD) → [`EigenSpace`];
 //! - merging: [`EigenSpace::merge`] (Hall, Marshall & Martin 2000), [`merge_tree`],
 //!   [`TreeMerge`]; factored inputs: [`eigenspace_of_factors`];
@@ -42,7 +42,7 @@ pub use file::{
     tool_version,
 };
 
-pub use data::{PatchGrid, abrdf_matrix, abtf_matrix, abtf_matrix_into, patch_positions};
+pub use data::{PatchLayout, abrdf_matrix, abtf_matrix, abtf_matrix_into, patch_positions};
 pub use eigen::{
     EigenSpace, TreeMerge, eigenspace_of_abtf_factors, eigenspace_of_factors, merge_tree,
     projection_error,
@@ -85,7 +85,7 @@ pub enum Error {
     },
     /// A file-format or I/O problem.
     #[error(transparent)]
-    Io(#[from] btf_io::Error),
+    Io(#[from] btf_core::Error),
     /// A numerical failure from the linear-algebra layer.
     #[error(transparent)]
     Linalg(#[from] btf_linalg::Error),

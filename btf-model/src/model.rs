@@ -1,7 +1,7 @@
 //! The fitted model type and the trait downstream crates use.
 
 use btf_color::ModelChannel;
-use btf_io::Sampling;
+use btf_core::Sampling;
 use ndarray::{Array1, Array2, ArrayView1, ArrayView2, ShapeBuilder};
 use serde::{Deserialize, Serialize};
 

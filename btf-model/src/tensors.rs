@@ -14,7 +14,7 @@ use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
-use btf_io::Limits;
+use btf_core::Limits;
 use ndarray::{Array1, Array2, ArrayView1, ArrayView2, ShapeBuilder};
 use safetensors::Dtype;
 use safetensors::tensor::{Metadata, TensorInfo};
@@ -79,7 +79,7 @@ pub(crate) fn write(
     }
     let mut header = serde_json::to_vec(&ordered).map_err(header_error)?;
     header.resize(header.len().next_multiple_of(8), b' ');
-    btf_io::write_atomic_with(path, |w| {
+    btf_core::write_atomic_with(path, |w| {
         w.write_all(&(header.len() as u64).to_le_bytes())?;
         w.write_all(&header)?;
         let mut buf: Vec<u8> = Vec::new();
@@ -126,8 +126,8 @@ impl TensorFile {
     /// Opens `path` and parses and validates its header (offsets contiguous, sizes matching
     /// shapes, the file exactly as long as the header says).
     pub(crate) fn open(path: &Path) -> Result<Self> {
-        let io = |e| Error::Io(btf_io::Error::io(path, e));
-        let file = btf_io::open_input(path)?;
+        let io = |e| Error::Io(btf_core::Error::io(path, e));
+        let file = btf_core::open_input(path)?;
         let file_len = file.metadata().map_err(io)?.len();
         let mut reader = BufReader::with_capacity(1 << 20, file);
         let mut len = [0u8; 8];
@@ -202,7 +202,7 @@ impl TensorFile {
     fn seek(&mut self, info: &TensorInfo) -> Result<()> {
         self.reader
             .seek(SeekFrom::Start(self.data_start + info.data_offsets.0 as u64))
-            .map_err(|e| Error::Io(btf_io::Error::io(&self.path, e)))?;
+            .map_err(|e| Error::Io(btf_core::Error::io(&self.path, e)))?;
         Ok(())
     }
 
@@ -224,7 +224,7 @@ impl TensorFile {
             let bytes = &mut buf[..(end - start) * cols * 4];
             self.reader
                 .read_exact(bytes)
-                .map_err(|e| Error::Io(btf_io::Error::io(&self.path, e)))?;
+                .map_err(|e| Error::Io(btf_core::Error::io(&self.path, e)))?;
             for (j, mut col) in out.columns_mut().into_iter().enumerate() {
                 for i in start..end {
                     let at = ((i - start) * cols + j) * 4;
@@ -243,7 +243,7 @@ impl TensorFile {
         let mut bytes = vec![0u8; len * 4];
         self.reader
             .read_exact(&mut bytes)
-            .map_err(|e| Error::Io(btf_io::Error::io(&self.path, e)))?;
+            .map_err(|e| Error::Io(btf_core::Error::io(&self.path, e)))?;
         Ok(bytes
             .chunks_exact(4)
             .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")))

@@ -6,7 +6,7 @@
 //! same backend, all in one run.
 
 use btf_color::ModelChannel;
-use btf_io::{NoProgress, Sampling};
+use btf_core::{NoProgress, Sampling};
 use btf_model::{ChannelModel, LinearModel, ModelKind};
 use btf_recon::{DEFAULT_BATCH_BYTES, PatchGrid, Reconstructor};
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};

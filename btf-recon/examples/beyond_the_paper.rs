@@ -20,7 +20,7 @@
 
 use std::time::Instant;
 
-use btf_io::{Btf, MaterialSet, MaterialSource, NoProgress, Sampling};
+use btf_core::{Btf, MaterialSet, MaterialSource, NoProgress, Sampling};
 use btf_model::{ChannelModel, ClusterFitParams, ClusterModel, LinearModel, ModelKind};
 use btf_recon::{
     ChannelModels, CrossValidation, Error, Measurement, ReconParams, Solver, choose_model,

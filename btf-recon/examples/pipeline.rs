@@ -13,7 +13,7 @@
 #![allow(clippy::print_stdout)]
 
 use btf_color::ModelChannel;
-use btf_io::{NoProgress, Sampling};
+use btf_core::{NoProgress, Sampling};
 use btf_model::{ClusterFitParams, ModelKind};
 use btf_recon::{Measurement, ReconParams, compare_rgb, reconstruct_material};
 use btf_sampling::alg1::Alg1;

@@ -12,8 +12,8 @@ pub type ChannelModels<'a> = [&'a dyn LinearModel; 3];
 /// Checks that `models` are the log Y, U/Y, V/Y models in that order, on `lights` × `views`.
 pub(crate) fn check_models(
     models: &ChannelModels<'_>,
-    lights: &btf_io::Sampling,
-    views: &btf_io::Sampling,
+    lights: &btf_core::Sampling,
+    views: &btf_core::Sampling,
 ) -> Result<()> {
     for (c, model) in models.iter().enumerate() {
         let want = ModelChannel::ALL[c];

@@ -151,7 +151,7 @@ pub enum Error {
     Sampling(btf_sampling::Error),
     /// From the I/O crate.
     #[error(transparent)]
-    Io(#[from] btf_io::Error),
+    Io(#[from] btf_core::Error),
     /// From the linear-algebra crate.
     #[error(transparent)]
     Linalg(#[from] btf_linalg::Error),
@@ -212,7 +212,7 @@ mod tests {
     /// crate they passed through.
     #[test]
     fn errors_of_the_crates_below_are_flattened() {
-        let io = || btf_io::Error::io("m.btf", std::io::Error::other("gone"));
+        let io = || btf_core::Error::io("m.btf", std::io::Error::other("gone"));
         assert!(matches!(Error::from(btf_model::Error::Io(io())), Error::Io(_)));
         assert!(matches!(Error::from(btf_sampling::Error::Io(io())), Error::Io(_)));
         let bad = btf_model::Error::InvalidParameter { what: "fit", reason: "k = 0".into() };

@@ -13,7 +13,7 @@
 //! basis, so `x'` keeps one coefficient row: `c' = c_ρ + α (c − c_ρ)`.
 
 use btf_color::ColorModel;
-use btf_io::{ChannelFactors, DfmfFactors, Flow, Metadata, Progress};
+use btf_core::{ChannelFactors, DfmfFactors, Flow, Metadata, Progress};
 use btf_model::LinearModel;
 use ndarray::{Array1, Array2, ArrayView2, ShapeBuilder};
 
@@ -121,7 +121,7 @@ fn solve_texels(
     let ns = rec.pairs().len();
     let m = measured.len() / ns.max(1);
     let k = rec.model().basis().ncols();
-    let data = btf_io::Limits::default().try_filled("the coefficients", (k * m) as u128, 0.0)?;
+    let data = btf_core::Limits::default().try_filled("the coefficients", (k * m) as u128, 0.0)?;
     let mut out = Array2::from_shape_vec((k, m).f(), data).expect("k×m");
     for t0 in (0..m).step_by(batch) {
         let t1 = (t0 + batch).min(m);

@@ -8,7 +8,7 @@
 //! additively, which is what these channels mean; values inside the range are untouched.
 
 use btf_color::ModelChannel;
-use btf_io::Btf;
+use btf_core::Btf;
 use serde::{Deserialize, Serialize};
 
 /// `[low, high]` of the three colour-model-11 channels (`log_y`, `u_over_y`, `v_over_y`).

@@ -21,7 +21,7 @@
 //!
 //! ```
 //! use btf_color::ModelChannel;
-//! use btf_io::Sampling;
+//! use btf_core::Sampling;
 //! use btf_model::{ChannelModel, ModelKind};
 //! use btf_recon::Reconstructor;
 //! use ndarray::{Array1, Array2, ShapeBuilder};

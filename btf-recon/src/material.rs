@@ -5,7 +5,7 @@ use std::ops::Range;
 use std::time::Instant;
 
 use btf_color::ModelChannel;
-use btf_io::{Btf, Limits, NoProgress, Progress};
+use btf_core::{Btf, Limits, NoProgress, Progress};
 use btf_model::LinearModel;
 use serde::Serialize;
 

@@ -1,7 +1,7 @@
 //! A model seen at the measured (light, view) pairs: the rows of a sample set, and the
 //! basis and mean restricted to them, shared by the solver and its cross-validation.
 
-use btf_io::PairSet;
+use btf_core::PairSet;
 use btf_model::LinearModel;
 use ndarray::{Array2, ShapeBuilder};
 
@@ -16,10 +16,10 @@ pub(crate) fn pair_set(
     what: &'static str,
 ) -> Result<PairSet> {
     let set = PairSet::new(pairs.iter().copied(), nl, nv).map_err(|e| match e {
-        btf_io::Error::PairOutOfRange { light, view, lights, views, .. } => {
+        btf_core::Error::PairOutOfRange { light, view, lights, views, .. } => {
             Error::PairOutOfRange { light, view, lights, views }
         }
-        btf_io::Error::DuplicatePair { light, view, .. } => {
+        btf_core::Error::DuplicatePair { light, view, .. } => {
             Error::DuplicatePair { light, view, what }
         }
         other => Error::Io(other),

@@ -1,7 +1,7 @@
 //! Error measures: relative Frobenius error per channel, RGB PSNR, a per-texel error map
 //! and the paper's 20× absolute-difference image.
 
-use btf_io::Btf;
+use btf_core::Btf;
 use ndarray::Array2;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -320,7 +320,7 @@ pub fn projection_errors(
     models: &crate::ChannelModels<'_>,
     truth: &Btf,
     batch_bytes: usize,
-    progress: &dyn btf_io::Progress,
+    progress: &dyn btf_core::Progress,
 ) -> Result<ChannelErrors> {
     crate::channels::check_models(models, truth.lights(), truth.views())?;
     let mut errors = [0.0; 3];
@@ -342,7 +342,7 @@ pub fn projection_error(
     truth: &Btf,
     channel: usize,
     batch_bytes: usize,
-    progress: &dyn btf_io::Progress,
+    progress: &dyn btf_core::Progress,
 ) -> Result<f64> {
     if !truth.is_model11() || channel >= 3 {
         return Err(Error::mismatch(
@@ -446,7 +446,7 @@ pub fn difference_map(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use btf_io::{Limits, Sampling};
+    use btf_core::{Limits, Sampling};
 
     fn btf(f: impl Fn(usize) -> f32) -> Btf {
         let s = Sampling::regular_hemisphere(1, 3);

@@ -19,7 +19,7 @@
 //! of the whole texture, so its values are bit-identical to the whole texture's
 //! (`reconstruct_model11_rows`, tiled reconstruction).
 
-use btf_io::{Flow, Progress};
+use btf_core::{Flow, Progress};
 use ndarray::{ArrayView2, ArrayViewMut2, ShapeBuilder};
 use rayon::prelude::*;
 
@@ -261,7 +261,7 @@ fn divide_by_coverage(grid: PatchGrid, n: usize, out: &mut [f32]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use btf_io::NoProgress;
+    use btf_core::NoProgress;
     use ndarray::Array2;
 
     #[test]

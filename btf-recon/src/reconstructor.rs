@@ -1,6 +1,6 @@
 //! The reconstruction operator `(MU)⁺` of one (model, sample set), built once.
 
-use btf_io::{NoProgress, Progress};
+use btf_core::{NoProgress, Progress};
 use btf_model::LinearModel;
 use ndarray::{Array2, ArrayView2, ShapeBuilder};
 use serde::Serialize;
@@ -389,7 +389,7 @@ impl<'m> Reconstructor<'m> {
 
     /// The allocation-free core of [`Reconstructor::reconstruct_channel`]: `measured` holds
     /// `ns` values per texel (texel-major), `out` receives `n` values per texel
-    /// (texel-major, the layout of one [`btf_io::Btf`] channel). Buffers of at most
+    /// (texel-major, the layout of one [`btf_core::Btf`] channel). Buffers of at most
     /// `batch_bytes` are allocated once; `progress.advance` is called per batch of patch
     /// positions.
     ///

@@ -16,7 +16,7 @@ use std::io::{BufReader, Read, Write};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use btf_io::{Btf, Limits, Progress, Sampling};
+use btf_core::{Btf, Limits, Progress, Sampling};
 use serde::{Deserialize, Serialize};
 
 use crate::{Error, GuardReport, Result};
@@ -190,7 +190,7 @@ impl ReconTile {
     pub fn write(&self, path: &Path) -> Result<()> {
         let header = serde_json::to_vec(&self.header)
             .map_err(|e| tile_error(path, format!("its header: {e}")))?;
-        btf_io::write_atomic_with(path, |w| {
+        btf_core::write_atomic_with(path, |w| {
             w.write_all(TILE_MAGIC)?;
             w.write_all(&(header.len() as u64).to_le_bytes())?;
             w.write_all(&header)?;
@@ -342,7 +342,7 @@ pub fn assemble(paths: &[PathBuf], limits: &Limits, progress: &dyn Progress) -> 
         }
         guard.negative_rgb += h.guard.negative_rgb;
         guard.values_per_channel += h.guard.values_per_channel;
-        if progress.advance(1) == btf_io::Flow::Stop {
+        if progress.advance(1) == btf_core::Flow::Stop {
             return Err(Error::Cancelled);
         }
     }
@@ -353,8 +353,8 @@ pub fn assemble(paths: &[PathBuf], limits: &Limits, progress: &dyn Progress) -> 
 /// Opens a tile, reads and checks its header, and checks the file's length; the reader is
 /// left at the first value.
 fn open(path: &Path, limits: &Limits) -> Result<(TileHeader, BufReader<File>)> {
-    let file = btf_io::open_input(path)?;
-    let len = file.metadata().map_err(|e| btf_io::Error::io(path, e))?.len();
+    let file = btf_core::open_input(path)?;
+    let len = file.metadata().map_err(|e| btf_core::Error::io(path, e))?.len();
     let mut reader = BufReader::with_capacity(1 << 20, file);
     let mut start = [0u8; 16];
     if len < 16 {
@@ -363,7 +363,7 @@ fn open(path: &Path, limits: &Limits) -> Result<(TileHeader, BufReader<File>)> {
             format!("is {len} bytes long, shorter than a tile's first 16"),
         ));
     }
-    reader.read_exact(&mut start).map_err(|e| btf_io::Error::io(path, e))?;
+    reader.read_exact(&mut start).map_err(|e| btf_core::Error::io(path, e))?;
     if &start[..8] != TILE_MAGIC {
         return Err(tile_error(path, "is not a tile file (it does not start with BTFTILE1)"));
     }
@@ -375,7 +375,7 @@ fn open(path: &Path, limits: &Limits) -> Result<(TileHeader, BufReader<File>)> {
         ));
     }
     let mut text = vec![0u8; header_len as usize];
-    reader.read_exact(&mut text).map_err(|e| btf_io::Error::io(path, e))?;
+    reader.read_exact(&mut text).map_err(|e| btf_core::Error::io(path, e))?;
     let header: TileHeader = serde_json::from_slice(&text)
         .map_err(|e| tile_error(path, format!("its header is not a tile header: {e}")))?;
     header.check(path)?;
@@ -397,7 +397,7 @@ fn read_values(path: &Path, reader: &mut impl Read, out: &mut [f32]) -> Result<(
     let mut bytes = vec![0u8; 4 * CHUNK_VALUES.min(out.len())];
     for chunk in out.chunks_mut(CHUNK_VALUES) {
         let buf = &mut bytes[..4 * chunk.len()];
-        reader.read_exact(buf).map_err(|e| btf_io::Error::io(path, e))?;
+        reader.read_exact(buf).map_err(|e| btf_core::Error::io(path, e))?;
         for (v, b) in chunk.iter_mut().zip(buf.chunks_exact(4)) {
             *v = f32::from_le_bytes(b.try_into().expect("4 bytes"));
         }

@@ -3,7 +3,7 @@
 //! 11 directions, n = 121 pairs) and tiny textures.
 
 use btf_color::ModelChannel;
-use btf_io::{Btf, Limits, NoProgress, Sampling};
+use btf_core::{Btf, Limits, NoProgress, Sampling};
 use btf_model::{ChannelModel, LinearModel, ModelKind};
 use btf_recon::{
     ChannelModels, CrossValidation, Error, Guard, Noise, PatchGrid, ReconParams, ReconTile,

@@ -4,7 +4,8 @@
 //! sensible range; one texel measured inconsistently is amplified out of it.
 
 use btf_color::ModelChannel;
-use btf_io::{DfmfFactors, NoProgress, ReadOptions};
+use btf_core::{DfmfFactors, NoProgress};
+use btf_io::ReadOptions;
 use btf_model::{ChannelModel, ModelKind};
 use btf_recon::{
     ChannelModels, Error, Guard, Measurement, ReconParams, reconstruct_factored,

@@ -5,7 +5,7 @@
 //! with the raw one wherever the raw one is inside them.
 
 use btf_color::ModelChannel;
-use btf_io::NoProgress;
+use btf_core::NoProgress;
 use btf_model::{ChannelModel, ModelKind};
 use btf_recon::{ChannelModels, Guard, Measurement, ReconParams, reconstruct_model11};
 use ndarray::{Array1, Array2};

@@ -2,7 +2,7 @@
 //! materials are hard.
 //!
 //! A material is a periodic height field with spatially varying reflectance
-//! ([`MaterialMaps`]), rendered as a camera dome measures it ([`render`]): every texel and
+//! ([`MaterialMaps`]), rendered as a camera dome measures it ([`render_btf`]): every texel and
 //! view traces its camera ray into the relief (parallax and masking), every light is tested
 //! against a horizon map (cast shadows with a small penumbra), the local shading is Lambert
 //! plus an anisotropic GGX lobe (optionally a clear coat and a fibre sheen), concave points
@@ -43,7 +43,7 @@ mod source;
 pub use classes::{Class, MaterialSpec, material_maps, tile_period};
 pub use error::{Error, Result};
 pub use maps::{AlbedoStats, HeightField, HeightStats, MaterialMaps, Surface};
-pub use render::{SensorNoise, SynthOptions, horizon_elevation, render, trace_view_ray};
+pub use render::{SensorNoise, SynthOptions, horizon_elevation, render_btf, trace_view_ray};
 pub use source::ClassSource;
 
 use btf_core::{Btf, Progress, Sampling};
@@ -72,7 +72,7 @@ pub fn generate(
     if let Some(n) = opts.noise.as_mut() {
         n.seed = noise::mix64(n.seed ^ spec.material_seed());
     }
-    let mut btf = render(&maps, spec.size, spec.size, lights, views, &opts, progress)?;
+    let mut btf = render_btf(&maps, spec.size, spec.size, lights, views, &opts, progress)?;
     btf.metadata.measurement_setup = format!(
         "btf-synth {} {} seed {} size {}",
         env!("CARGO_PKG_VERSION"),

@@ -4,7 +4,7 @@
 use btf_core::{Btf, Direction, NoProgress, Sampling};
 use btf_synth::{
     Class, ClassSource, HeightField, MaterialMaps, MaterialSpec, SensorNoise, Surface,
-    SynthOptions, generate, material_maps, render,
+    SynthOptions, generate, material_maps, render_btf,
 };
 
 fn lambert(albedo: f32) -> Surface {
@@ -26,7 +26,7 @@ fn flat_lambertian_plane_is_albedo_over_pi_times_cosine() {
     let hf = HeightField::new(8, 8, 2, vec![0.7; 256]).unwrap();
     let maps = MaterialMaps::uniform(hf, lambert(0.6));
     let hemi = Sampling::by_name("hemi3x8").unwrap();
-    let btf = render(&maps, 4, 4, &hemi, &hemi, &SynthOptions::default(), &NoProgress).unwrap();
+    let btf = render_btf(&maps, 4, 4, &hemi, &hemi, &SynthOptions::default(), &NoProgress).unwrap();
     for (l, d) in hemi.directions().iter().enumerate() {
         let expect = 0.6 / std::f32::consts::PI * d.vector()[2] as f32;
         for v in 0..hemi.len() {
@@ -53,7 +53,7 @@ fn flat_specular_plane_is_reciprocal() {
     };
     let maps = MaterialMaps::uniform(hf, surf);
     let hemi = Sampling::by_name("hemi2x6").unwrap();
-    let btf = render(&maps, 2, 2, &hemi, &hemi, &SynthOptions::default(), &NoProgress).unwrap();
+    let btf = render_btf(&maps, 2, 2, &hemi, &hemi, &SynthOptions::default(), &NoProgress).unwrap();
     for a in 0..hemi.len() {
         for b in 0..hemi.len() {
             let (ca, cb) =
@@ -113,7 +113,7 @@ fn shadows_fall_away_from_the_light() {
     let lights = sampling("l", &[(60.0, 0.0)]);
     let views = sampling("v", &[(0.0, 0.0)]);
     let opts = SynthOptions { interreflection: false, ..SynthOptions::default() };
-    let btf = render(&maps, p, p, &lights, &views, &opts, &NoProgress).unwrap();
+    let btf = render_btf(&maps, p, p, &lights, &views, &opts, &NoProgress).unwrap();
     let flat = 0.5 / std::f32::consts::PI * 0.5;
     // Texels at y = 16: left of the bump (x = 10..13) dark, right (x = 19..22) lit or brighter.
     for x in 10..13 {
@@ -164,7 +164,7 @@ fn parallax_shift_is_height_times_tangent() {
     let opts = SynthOptions { shadows: false, interreflection: false, ..SynthOptions::default() };
     // Render each half separately so each centroid sees one blob: crop x 0..16 is the high
     // plateau; for the low one shift the maps by rendering the whole width and masking.
-    let btf = render(&maps, p, p, &lights, &views, &opts, &NoProgress).unwrap();
+    let btf = render_btf(&maps, p, p, &lights, &views, &opts, &NoProgress).unwrap();
     let left = btf.crop(2, 4, 12, 24).unwrap();
     let right = btf.crop(18, 4, 12, 24).unwrap();
     let tan60 = 3f64.sqrt();
@@ -199,9 +199,10 @@ fn v_groove_is_brighter_with_interreflection() {
     let maps = MaterialMaps::uniform(hf, lambert(rho));
     let lights = sampling("l", &[(0.0, 0.0), (30.0, 90.0)]);
     let views = sampling("v", &[(0.0, 0.0), (45.0, 90.0)]);
-    let on = render(&maps, p, p, &lights, &views, &SynthOptions::default(), &NoProgress).unwrap();
+    let on =
+        render_btf(&maps, p, p, &lights, &views, &SynthOptions::default(), &NoProgress).unwrap();
     let off = SynthOptions { interreflection: false, ..SynthOptions::default() };
-    let off = render(&maps, p, p, &lights, &views, &off, &NoProgress).unwrap();
+    let off = render_btf(&maps, p, p, &lights, &views, &off, &NoProgress).unwrap();
     for l in 0..2 {
         for v in 0..2 {
             let mean = |b: &Btf| {

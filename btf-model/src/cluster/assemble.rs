@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use btf_color::ModelChannel;
-use btf_io::Sampling;
+use btf_core::Sampling;
 
 use crate::{ChannelModel, ClusterModel, Result, TreeMerge};
 

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use btf_color::ModelChannel;
-use btf_io::{MaterialSource, Sampling};
+use btf_core::{MaterialSource, Sampling};
 
 use crate::file::{to_json, tool_version};
 use crate::tensors::{Tensor, TensorFile, file_error};

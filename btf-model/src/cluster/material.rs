@@ -4,11 +4,11 @@
 use std::time::Instant;
 
 use btf_color::{ColorModel, ModelChannel};
-use btf_io::{Btf, DfmfFactors, Flow, MaterialSource, Sampling};
+use btf_core::{Btf, DfmfFactors, Flow, MaterialSource, Sampling};
 
 use crate::tensors::file_error;
 use crate::{
-    EigenSpace, Error, Fitter, ModelKind, PatchGrid, Result, abrdf_matrix, abtf_matrix,
+    EigenSpace, Error, Fitter, ModelKind, PatchLayout, Result, abrdf_matrix, abtf_matrix,
     eigenspace_of_abtf_factors, eigenspace_of_factors, patch_positions,
 };
 
@@ -38,7 +38,7 @@ pub struct MaterialFit {
 ///
 /// Factored path: when the source offers the material's model-11 channels as stored
 /// factors `D_c = U_c·SxV_cᵀ` of rank `K_c` ([`MaterialSource::load_factors`]; a
-/// [`btf_io::FileSource`] does for DFMF files, the UBO2014 format) and `params.mean` is
+/// `btf_io::FileSource` does for DFMF files, the UBO2014 format) and `params.mean` is
 /// false, each channel's eigenspace is computed from the factors alone, exactly (f64 QR of
 /// the factors and an SVD of a small core, [`eigenspace_of_factors`]; ABTF:
 /// [`eigenspace_of_abtf_factors`] over the same non-overlapping patches as the dense path),
@@ -76,7 +76,7 @@ pub(super) fn fit_material_inner(
     }
     let name = source.name(index);
     if let Some(dir) = &params.checkpoint_dir {
-        std::fs::create_dir_all(dir).map_err(|e| Error::Io(btf_io::Error::io(dir, e)))?;
+        std::fs::create_dir_all(dir).map_err(|e| Error::Io(btf_core::Error::io(dir, e)))?;
     }
     // What the material is now; a checkpoint of anything else must not be reused.
     let input = if params.checkpoint_dir.is_some() {
@@ -231,7 +231,7 @@ fn fit_channel(
                 fit_one(&params.fitter, abrdf_matrix(b, c.index())?, k, seed, params.mean)?
             }
             ModelKind::Abtf { patch } => {
-                let d = abtf_matrix(b, c.index(), patch, PatchGrid::NonOverlapping)?;
+                let d = abtf_matrix(b, c.index(), patch, PatchLayout::NonOverlapping)?;
                 fit_one(&params.fitter, d.view(), k, seed, params.mean)?
             }
         },
@@ -241,7 +241,7 @@ fn fit_channel(
                 ModelKind::Abrdf => eigenspace_of_factors(p.u.view(), p.sxv.t(), k)?,
                 ModelKind::Abtf { patch } => {
                     let positions =
-                        patch_positions(f.width, f.height, patch, PatchGrid::NonOverlapping);
+                        patch_positions(f.width, f.height, patch, PatchLayout::NonOverlapping);
                     if positions.is_empty() {
                         return Err(Error::mismatch(
                             "fit_material: texture size",

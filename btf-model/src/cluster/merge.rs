@@ -22,7 +22,7 @@ use super::*;
 /// [`Checkpoint::load`].
 pub fn merge_checkpoints(dir: &Path, keep: Option<usize>) -> Result<ClusterModel> {
     let mut heads = Vec::new();
-    for path in btf_io::list_files(dir)? {
+    for path in btf_core::list_files(dir)? {
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
         if is_checkpoint_name(name) {
             heads.push((Checkpoint::load_header(&path)?, path));

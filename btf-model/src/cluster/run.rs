@@ -1,6 +1,6 @@
 //! The one-process cluster fit: every material in turn, merged along the tree as it goes.
 
-use btf_io::{Flow, MaterialSource, Progress, Sampling};
+use btf_core::{Flow, MaterialSource, Progress, Sampling};
 
 use crate::{ClusterModel, Error, Result, TreeMerge};
 
@@ -108,7 +108,7 @@ impl ClusterFitParams {
     /// # Errors
     /// As [`ClusterFitParams::check`] and [`fit_cluster`].
     pub fn fit(&self, source: &dyn MaterialSource) -> Result<ClusterModel> {
-        match fit_cluster(source, self, &btf_io::NoProgress)? {
+        match fit_cluster(source, self, &btf_core::NoProgress)? {
             FitOutcome::Done(model) => Ok(model),
             FitOutcome::Stopped { .. } => unreachable!("a fit stops only when its progress asks"),
         }

@@ -5,7 +5,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
 use btf_color::ModelChannel;
-use btf_io::Sampling;
+use btf_core::Sampling;
 use serde::{Deserialize, Serialize};
 
 use super::{FORMAT_VERSION, MODEL_FORMAT, keys, to_json};

@@ -222,7 +222,7 @@ impl ClusterModel {
     ///
     /// # Errors
     /// As [`ModelInfo::read`], and [`Error::Io`] (`TooLarge`) if a basis exceeds
-    /// `btf_io::Limits::default()`.
+    /// `btf_core::Limits::default()`.
     pub fn load(path: &Path) -> Result<ClusterModel> {
         let (info, mut file) = ModelInfo::open(path)?;
         let rows = info.rows();

@@ -1,6 +1,6 @@
 //! Tests of the model file: round trips, and the errors of files that break its rules.
 
-use btf_io::Sampling;
+use btf_core::Sampling;
 use ndarray::{Array1, Array2, ShapeBuilder};
 
 use super::*;

@@ -3,10 +3,10 @@
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 use btf_color::ModelChannel;
-use btf_io::{Btf, Flow, Limits, MaterialSource, NoProgress, Progress, Sampling};
+use btf_core::{Btf, Flow, Limits, MaterialSource, NoProgress, Progress, Sampling};
 use btf_model::{
     Checkpoint, ClusterFitParams, ClusterModel, FitOutcome, Fitter, LinearModel, ModelInfo,
-    ModelKind, PatchGrid, abtf_matrix, fit_cluster, fit_material, merge_checkpoints,
+    ModelKind, PatchLayout, abtf_matrix, fit_cluster, fit_material, merge_checkpoints,
 };
 use ndarray::{Array2, Axis, concatenate};
 use rand::{Rng, SeedableRng};
@@ -40,7 +40,7 @@ impl MaterialSource for Toy {
     fn name(&self, index: usize) -> String {
         format!("toy{:02}", index + 1)
     }
-    fn load(&self, index: usize) -> btf_io::Result<Btf> {
+    fn load(&self, index: usize) -> btf_core::Result<Btf> {
         self.loads.fetch_add(1, Ordering::SeqCst);
         let s = &self.sampling;
         let mut btf = Btf::zeros(
@@ -238,7 +238,7 @@ fn untruncated_cluster_fit_is_the_svd_of_all_materials() {
             .map(|i| {
                 let mut b = source.load(i).unwrap();
                 b.encode_model11().unwrap();
-                abtf_matrix(&b, c.index(), p, PatchGrid::NonOverlapping).unwrap()
+                abtf_matrix(&b, c.index(), p, PatchLayout::NonOverlapping).unwrap()
             })
             .collect();
         let views: Vec<_> = blocks.iter().map(|b| b.view()).collect();

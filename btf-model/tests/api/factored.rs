@@ -8,12 +8,10 @@
 //! every difference by it (perturbation theorems), plus the f32 rounding of the fits.
 
 use btf_color::ModelChannel;
-use btf_io::{
-    Btf, FileSource, Format, Limits, MaterialSource, NoProgress, ReadOptions, Sampling,
-    WriteOptions, read_dfmf_factors,
-};
+use btf_core::{Btf, Limits, MaterialSource, NoProgress, Sampling};
+use btf_io::{FileSource, Format, ReadOptions, WriteOptions, read_dfmf_factors};
 use btf_model::{
-    Checkpoint, ClusterFitParams, FitOutcome, Fitter, LinearModel, ModelKind, PatchGrid,
+    Checkpoint, ClusterFitParams, FitOutcome, Fitter, LinearModel, ModelKind, PatchLayout,
     abtf_matrix, fit_cluster, fit_material,
 };
 use ndarray::{Array2, ShapeBuilder};
@@ -71,7 +69,7 @@ impl MaterialSource for Dense {
     fn name(&self, index: usize) -> String {
         self.0.name(index)
     }
-    fn load(&self, index: usize) -> btf_io::Result<Btf> {
+    fn load(&self, index: usize) -> btf_core::Result<Btf> {
         self.0.load(index)
     }
 }
@@ -113,7 +111,7 @@ fn data_and_product(
             (d, prod)
         }
         ModelKind::Abtf { patch } => {
-            let d = abtf_matrix(&btf, c, patch, PatchGrid::NonOverlapping).unwrap();
+            let d = abtf_matrix(&btf, c, patch, PatchLayout::NonOverlapping).unwrap();
             let pb = Btf::from_data(
                 btf.width(),
                 btf.height(),
@@ -124,7 +122,7 @@ fn data_and_product(
             )
             .unwrap();
             // The product's ABTF columns in f64: its f32 copy plus the rounding residual.
-            let pf = abtf_matrix(&pb, 0, patch, PatchGrid::NonOverlapping).unwrap();
+            let pf = abtf_matrix(&pb, 0, patch, PatchLayout::NonOverlapping).unwrap();
             let rb = Btf::from_data(
                 btf.width(),
                 btf.height(),
@@ -134,7 +132,7 @@ fn data_and_product(
                 prod.t().iter().map(|&x| (x - f64::from(x as f32)) as f32).collect(),
             )
             .unwrap();
-            let rf = abtf_matrix(&rb, 0, patch, PatchGrid::NonOverlapping).unwrap();
+            let rf = abtf_matrix(&rb, 0, patch, PatchLayout::NonOverlapping).unwrap();
             (d, pf.mapv(f64::from) + rf.mapv(f64::from))
         }
     }

@@ -1,8 +1,8 @@
 //! Eigenspaces of factored matrices (FMF/DFMF channels) against the SVD of the product.
 
-use btf_io::{Btf, Sampling};
+use btf_core::{Btf, Sampling};
 use btf_model::{
-    PatchGrid, abtf_matrix, eigenspace_of_abtf_factors, eigenspace_of_factors, patch_positions,
+    PatchLayout, abtf_matrix, eigenspace_of_abtf_factors, eigenspace_of_factors, patch_positions,
 };
 use ndarray::{Array2, ShapeBuilder};
 use proptest::prelude::*;
@@ -57,7 +57,7 @@ fn factored_abtf_svd_matches_the_dense_abtf_matrix() {
     let data: Vec<f32> = d.t().iter().copied().collect();
     let btf = Btf::from_data(w, h, vec!["log_y".into()], s.clone(), s, data).unwrap();
     assert_eq!(btf.channel_matrix(0), d.view());
-    for grid in [PatchGrid::NonOverlapping, PatchGrid::Every] {
+    for grid in [PatchLayout::NonOverlapping, PatchLayout::Every] {
         let dense = abtf_matrix(&btf, 0, p, grid).unwrap();
         let positions = patch_positions(w, h, p, grid);
         let (_, sv) = exact(dense.view());

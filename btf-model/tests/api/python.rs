@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use btf_color::ModelChannel;
-use btf_io::Sampling;
+use btf_core::Sampling;
 use btf_model::{ChannelModel, ClusterModel, LinearModel, ModelKind};
 use ndarray::Array1;
 

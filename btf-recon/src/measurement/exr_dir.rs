@@ -3,9 +3,10 @@
 
 use std::path::Path;
 
+use btf_core::{Direction, Limits, Sampling};
 use btf_io::{
-    Direction, EXR_DIR_FORMAT, EXR_DIR_VERSION, ExrDirOptions, ExrOptions, Limits, Manifest,
-    ManifestEntry, MeasuredImage, MeasuredSet, PlanarImage, Sampling, WriterInfo,
+    EXR_DIR_FORMAT, EXR_DIR_VERSION, ExrDirOptions, ExrOptions, Manifest, ManifestEntry,
+    MeasuredImage, MeasuredSet, PlanarImage, WriterInfo,
 };
 use ndarray::Array3;
 use rayon::prelude::*;

@@ -3,7 +3,7 @@
 
 mod exr_dir;
 
-use btf_io::{Btf, Pair, Sampling};
+use btf_core::{Btf, Pair, Sampling};
 use ndarray::{Array2, ArrayView2, ShapeBuilder};
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};

@@ -1,13 +1,14 @@
 //! Tests of measurements: simulation and reordering, seeded noise, exr-dir round trips.
 
-use btf_io::{Direction, ExrDirOptions, Limits};
+use btf_core::{Direction, Limits};
+use btf_io::ExrDirOptions;
 
 use super::*;
 
 fn ramp() -> Btf {
     let s = Sampling::regular_hemisphere(2, 6);
     let mut btf =
-        Btf::zeros(4, 3, Btf::rgb_names(), s.clone(), s, &btf_io::Limits::default()).unwrap();
+        Btf::zeros(4, 3, Btf::rgb_names(), s.clone(), s, &btf_core::Limits::default()).unwrap();
     for (i, v) in btf.data_mut().iter_mut().enumerate() {
         *v = 0.05 + (i % 101) as f32 * 0.01;
     }

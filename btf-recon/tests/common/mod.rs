@@ -1,7 +1,7 @@
 //! The ill-conditioned ABRDF case the guard tests share: two measured pairs (rows 0 and 1)
 //! where the two basis vectors nearly coincide, so `(MU)⁻¹` amplifies by about 2/δ.
 
-use btf_io::Sampling;
+use btf_core::Sampling;
 use ndarray::{Array2, ShapeBuilder};
 
 /// Rows 0 and 1 of the two basis vectors, before orthonormalisation, are (1, 1) and

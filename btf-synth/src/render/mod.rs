@@ -50,7 +50,7 @@ pub struct SensorNoise {
 pub struct SynthOptions {
     /// Footprint sub-samples per texel along each axis; the height field is sampled this
     /// finely, so `2` means four camera rays per texel and view. Used by
-    /// [`crate::generate`]; [`render`] takes the resolution of the maps it is given.
+    /// [`crate::generate`]; [`render_btf`] takes the resolution of the maps it is given.
     pub subsamples: usize,
     /// Cast shadows from the height field (off only for tests and comparisons).
     pub shadows: bool,
@@ -145,7 +145,7 @@ impl Lobes {
 /// of a beam from `ω_i` (measured perpendicular to the beam), so they include the cosine of
 /// the light on the reference plane. `options.subsamples` is ignored here: the maps' grid
 /// resolution sets the footprint sub-samples.
-pub fn render(
+pub fn render_btf(
     maps: &MaterialMaps,
     width: usize,
     height: usize,
@@ -231,7 +231,7 @@ pub fn render(
     Ok(btf)
 }
 
-/// The errors `render` reports before any work: too few horizon azimuths, or a light or
+/// The errors `render_btf` reports before any work: too few horizon azimuths, or a light or
 /// view on or below the horizon.
 fn check_inputs(
     maps: &MaterialMaps,

@@ -14,7 +14,7 @@ fn allowed() -> BTreeMap<&'static str, &'static [&'static str]> {
         ("btf-core", &["btf-color"][..]),
         ("btf-io", &["btf-core", "btf-color", "btf-linalg"][..]),
         ("btf-synth", &["btf-core", "btf-color"][..]),
-        ("btf-model", &["btf-io", "btf-core", "btf-color", "btf-linalg"][..]),
+        ("btf-model", &["btf-core", "btf-color", "btf-linalg"][..]),
         ("btf-sampling", &["btf-model", "btf-core", "btf-color", "btf-linalg"][..]),
         (
             "btf-recon",
