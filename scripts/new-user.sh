@@ -5,14 +5,16 @@
 # in the clone (.gitignore covers every default output).
 #
 # The clone is a copy of this checkout's tracked and unignored files (so uncommitted work is
-# checked too) at a fixed path under target/, with modification times kept and a target
-# folder of its own that persists between runs: a second run of this script rebuilds nothing.
+# checked too) at a fixed path under target/, with modification times kept. It builds into
+# this checkout's target/ (in CI still empty of release builds when this runs): a second run
+# rebuilds nothing, and the Python package's release build (scripts/test-python.sh) reuses
+# the dependencies compiled here instead of compiling them again.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 WORK="$ROOT/target/new-user"
 CLONE="$WORK/clone"
-export CARGO_TARGET_DIR="$WORK/target"
+export CARGO_TARGET_DIR="$ROOT/target"
 unset RUST_LOG
 passed=0
 failed=0
