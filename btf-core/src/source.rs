@@ -31,7 +31,7 @@ pub trait MaterialSource: Send + Sync {
     /// `Btf::encode_model11` (or as loaded, if already model 11) is
     /// `f.planes[c].u · f.planes[c].sxvᵀ` up to rounding, at `f`'s samplings and size, so a
     /// fit can work on the factors without forming the `n×m` product. The default is
-    /// `Ok(None)` (only the dense `load`); [`crate::FileSource`] offers DFMF model-11 files.
+    /// `Ok(None)` (only the dense `load`); `btf_io::FileSource` offers DFMF model-11 files.
     fn load_factors(&self, index: usize) -> Result<Option<DfmfFactors>> {
         let _ = index;
         Ok(None)

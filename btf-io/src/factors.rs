@@ -31,7 +31,8 @@ use crate::{ChannelFactors, DfmfFactors, Error, Result};
 /// has no dynamic-range reduction (`color_model` [`ColorModel::Rgb`]), `ln(value + ε)`
 /// when it has (`color_model` [`ColorModel::SimpleLog`], whose decode `exp(d) − ε` is the
 /// FMF restoration). Neither is colour-model-11 data, so an FMF's factors must not be fitted
-/// as model-11 channels; [`FileSource::load_factors`] only offers DFMF model-11 files.
+/// as model-11 channels; [`FileSource`](crate::FileSource)'s [`load_factors`] only offers
+/// DFMF model-11 files.
 ///
 /// Singular values that overflowed an f16 plane are clamped (they are informational).
 ///
@@ -42,7 +43,7 @@ use crate::{ChannelFactors, DfmfFactors, Error, Result};
 /// the byte offset, non-finite plane values included), [`Error::TooLarge`], [`Error::Io`].
 ///
 /// [`read`]: crate::read
-/// [`FileSource::load_factors`]: crate::FileSource::load_factors
+/// [`load_factors`]: btf_core::MaterialSource::load_factors
 pub fn read_dfmf_factors(path: &Path, options: &ReadOptions) -> Result<DfmfFactors> {
     let mut input = open(path)?;
     let parsed = parse(&mut input, &options.limits)?;

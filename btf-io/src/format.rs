@@ -368,7 +368,7 @@ pub fn write(path: &Path, btf: &Btf, options: &WriteOptions) -> Result<()> {
     write_with(path, btf, options, &NoProgress)
 }
 
-/// [`write`] reporting progress.
+/// [`write()`] reporting progress.
 pub fn write_with(
     path: &Path,
     btf: &Btf,

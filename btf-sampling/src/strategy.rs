@@ -55,9 +55,9 @@ impl Budget {
 }
 
 /// A way of choosing which direction pairs to measure. Object-safe: the CLI holds a
-/// `Box<dyn MeasurementStrategy>` chosen with [`strategy_by_name`].
+/// `Box<dyn MeasurementStrategy>` chosen with [`strategy_by_name`](crate::strategy_by_name).
 pub trait MeasurementStrategy: Send + Sync {
-    /// The strategy's name as [`strategy_by_name`] knows it (`alg1`, `pmap7`, …).
+    /// The strategy's name as [`strategy_by_name`](crate::strategy_by_name) knows it (`alg1`, `pmap7`, …).
     fn name(&self) -> &str;
 
     /// Chooses a sample set for `model` within `budget`. The same seed gives the same set.

@@ -23,7 +23,7 @@ pub struct CompletionArgs {
 #[command(after_help = "Examples:\n  \
     btf man -o ~/.local/share/man/man1 && man btf-reconstruct")]
 pub struct ManArgs {
-    /// Folder for the pages: btf.1 and btf-<command>.1 for every command.
+    /// Folder for the pages: btf.1 and btf-COMMAND.1 for every command.
     #[arg(short, long, value_name = "DIR")]
     pub output: PathBuf,
 }

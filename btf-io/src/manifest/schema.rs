@@ -69,7 +69,7 @@ pub struct Manifest {
     pub entries: Vec<ManifestEntry>,
 }
 
-/// Options of [`write_exr_dir_with`].
+/// Options of [`write_exr_dir_with`](crate::write_exr_dir_with).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExrDirOptions {
     /// Sample type of the images.

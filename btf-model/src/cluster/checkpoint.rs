@@ -53,7 +53,7 @@ impl Checkpoint {
     /// Writes the checkpoint into `dir` (atomically) and returns its path.
     ///
     /// # Errors
-    /// [`Error::Io`] if writing fails.
+    /// [`Error::Io`](crate::Error::Io) if writing fails.
     pub fn save(&self, dir: &Path) -> Result<PathBuf> {
         let path = dir.join(Self::file_name(self.index, &self.material, self.channel));
         let mut tensors = vec![
@@ -87,7 +87,7 @@ impl Checkpoint {
     /// Reads a checkpoint, checking the tensor shapes against its samplings and kind.
     ///
     /// # Errors
-    /// [`Error::File`] for a file that is not a valid checkpoint; [`Error::Io`].
+    /// [`Error::File`](crate::Error::File) for a file that is not a valid checkpoint; [`Error::Io`](crate::Error::Io).
     pub fn load(path: &Path) -> Result<Checkpoint> {
         let (mut head, mut file) = Self::open(path)?;
         let rows = head.params.kind.texels_per_column() * head.lights.len() * head.views.len();
