@@ -283,7 +283,7 @@ fn reconstruct(
     progress: &dyn Progress,
 ) -> Result<Reconstructed> {
     let mut strategy = set.strategy.clone();
-    let plain = ReconParams { guard: models.guard.clone(), ..ReconParams::default() };
+    let plain = ReconParams::default().guard(models.guard.clone());
     let (eval, btf) = match evaluate_with_projection(
         &refs(models),
         test,
@@ -301,13 +301,10 @@ fn reconstruct(
                 "{strategy}: MU is rank-deficient; reconstructing with ridge (cross-validated λ)"
             );
             strategy.push_str("+ridge");
-            let params = ReconParams {
-                solver: Solver::RidgeCv(CrossValidation {
-                    seed: set.seed,
-                    ..CrossValidation::default()
-                }),
-                ..plain
-            };
+            let params = plain.clone().solver(Solver::RidgeCv(CrossValidation {
+                seed: set.seed,
+                ..CrossValidation::default()
+            }));
             evaluate_with_projection(
                 &refs(models),
                 test,
@@ -408,7 +405,7 @@ pub fn run_class(
         id,
         preset,
         pmap: format!("pmap{}", preset.pmap_grid),
-        params: StrategyParams { steps: Some(preset.alg1_steps), patience: None },
+        params: StrategyParams::default().steps(Some(preset.alg1_steps)),
         test11: &test11,
         progress,
     };

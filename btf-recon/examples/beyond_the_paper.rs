@@ -47,7 +47,7 @@ fn log_y_error(
         Ok(m) => m,
         Err(e) => return format!("({e})"),
     };
-    let params = ReconParams { solver, ..ReconParams::default() };
+    let params = ReconParams::default().solver(solver);
     match reconstruct_model11(&refs(models), &meas, &params, &NoProgress) {
         Ok((rec, _)) => {
             let plane = test11.texels() * test11.pairs();

@@ -18,8 +18,10 @@ use crate::patches::{DEFAULT_BATCH_BYTES, PatchGrid};
 use crate::reconstructor::{Reconstructor, SolveInfo, Solver, project_into};
 use crate::{Error, Result};
 
-/// Parameters of a material reconstruction.
+/// Parameters of a material reconstruction: [`ReconParams::default`] or
+/// [`ReconParams::for_model`], then the setters.
 #[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
 pub struct ReconParams {
     /// How coefficients are solved. Default: the paper's pseudo-inverse.
     pub solver: Solver,
@@ -44,7 +46,25 @@ impl ReconParams {
     /// The defaults with `model`'s own guard ([`Guard::for_model`]: the range its training
     /// materials span, where the model file records it).
     pub fn for_model(model: &btf_model::ClusterModel) -> Self {
-        ReconParams { guard: Guard::for_model(model), ..ReconParams::default() }
+        ReconParams::default().guard(Guard::for_model(model))
+    }
+
+    /// How coefficients are solved.
+    pub fn solver(mut self, solver: Solver) -> Self {
+        self.solver = solver;
+        self
+    }
+
+    /// The memory of one batch of patch buffers, in bytes.
+    pub fn batch_bytes(mut self, batch_bytes: usize) -> Self {
+        self.batch_bytes = batch_bytes;
+        self
+    }
+
+    /// The bounds on the result.
+    pub fn guard(mut self, guard: Guard) -> Self {
+        self.guard = guard;
+        self
     }
 }
 

@@ -232,7 +232,7 @@ proptest! {
 
 /// The paper's plain method, unguarded: these tests check its numerics.
 fn raw() -> ReconParams {
-    ReconParams { guard: Guard::Off, ..ReconParams::default() }
+    ReconParams::default().guard(Guard::Off)
 }
 
 fn p2(p: usize) -> usize {
@@ -563,7 +563,7 @@ fn noise_and_solver_plumbing() {
     let full = constant_btf(3, 3, [0.4, 0.4, 0.4]);
     let pairs = random_pairs(12, 71);
     let noise = Noise { shot: 0.0, read: 1e-3, seed: 1 };
-    let params = ReconParams { solver: Solver::RidgeCv(CrossValidation::default()), ..raw() };
+    let params = raw().solver(Solver::RidgeCv(CrossValidation::default()));
     let (eval, _) = evaluate(&refs, &full, &pairs, Some(&noise), &params, &NoProgress).unwrap();
     assert!(eval.channels.iter().all(|c| c.cross_validation.is_some() && c.solve.lambda.is_some()));
     // Read noise 1e-3 on 0.4: the log-Y error is of the order 1e-3/0.4 relative to
@@ -643,17 +643,15 @@ fn bands_are_bit_identical_to_the_whole() {
     for (kind, k) in [(ModelKind::Abtf { patch: 3 }, 20), (ModelKind::Abrdf, 6)] {
         let models = cluster(kind, k, 300);
         let refs: ChannelModels<'_> = [&models[0], &models[1], &models[2]];
-        let solvers = [
-            ReconParams::default(),
-            ReconParams { solver: Solver::RidgeCv(CrossValidation::default()), ..raw() },
-        ];
+        let solvers =
+            [ReconParams::default(), raw().solver(Solver::RidgeCv(CrossValidation::default()))];
         for base in solvers {
             // A patch column of the ABTF case takes 4·(9·8 + 20 + 9·121) = 4724 bytes: 600
             // bytes make batches of one column, 9448 of two (so a row of 5 positions is cut
             // and, without the row rule, batches would straddle rows and reorder sums of
             // three and more contributions), the default one batch per row.
             for batch_bytes in [600, 9448, ReconParams::default().batch_bytes] {
-                let params = ReconParams { batch_bytes, ..base.clone() };
+                let params = base.clone().batch_bytes(batch_bytes);
                 let (whole, report) =
                     reconstruct_material(&refs, &meas, &params, &NoProgress).unwrap();
                 let row = w * whole.pairs();

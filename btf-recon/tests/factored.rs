@@ -81,7 +81,7 @@ fn rounding(u: &Array2<f32>, coef: &[f32], row: usize) -> f32 {
 fn without_the_guard_the_factors_are_the_dense_reconstruction() {
     let m = models(ModelKind::Abrdf);
     let refs: ChannelModels<'_> = [&m[0], &m[1], &m[2]];
-    let params = ReconParams { guard: Guard::Off, ..ReconParams::default() };
+    let params = ReconParams::default().guard(Guard::Off);
     let (dense, dense_report) =
         reconstruct_model11(&refs, &measurement(), &params, &NoProgress).unwrap();
     let (f, report) = reconstruct_factored(&refs, &measurement(), &params, &NoProgress).unwrap();
@@ -118,11 +118,11 @@ fn without_the_guard_the_factors_are_the_dense_reconstruction() {
 fn the_texel_guard_pulls_only_the_bad_texel_and_keeps_it_in_bounds() {
     let m = models(ModelKind::Abrdf);
     let refs: ChannelModels<'_> = [&m[0], &m[1], &m[2]];
-    let off = ReconParams { guard: Guard::Off, ..ReconParams::default() };
+    let off = ReconParams::default().guard(Guard::Off);
     let (raw, _) = reconstruct_factored(&refs, &measurement(), &off, &NoProgress).unwrap();
     let guard = Guard::Training([[-3.0, 0.0], [0.1, 0.4], [-0.2, 0.1]]);
     let bounds = guard.bounds([&[], &[], &[]]).unwrap();
-    let params = ReconParams { guard, ..ReconParams::default() };
+    let params = ReconParams::default().guard(guard);
     let (f, report) = reconstruct_factored(&refs, &measurement(), &params, &NoProgress).unwrap();
     assert_eq!(report.guard.mode, "training");
     let shrunk = report.guard.shrunk_texels.expect("a per-texel guard");
@@ -167,7 +167,7 @@ fn the_factors_survive_a_dfmf_file() {
     let m = models(ModelKind::Abrdf);
     let refs: ChannelModels<'_> = [&m[0], &m[1], &m[2]];
     let guard = Guard::Training([[-3.0, 0.0], [0.1, 0.4], [-0.2, 0.1]]);
-    let params = ReconParams { guard, ..ReconParams::default() };
+    let params = ReconParams::default().guard(guard);
     let (f, _) = reconstruct_factored(&refs, &measurement(), &params, &NoProgress).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("rec.btf");

@@ -56,7 +56,7 @@ fn raw_mode_reproduces_the_unguarded_solution() {
     let models = models();
     let refs: ChannelModels<'_> = [&models[0], &models[1], &models[2]];
     let (meas, values) = measurement();
-    let params = ReconParams { guard: Guard::Off, ..ReconParams::default() };
+    let params = ReconParams::default().guard(Guard::Off);
     let (rec, report) = reconstruct_model11(&refs, &meas, &params, &NoProgress).unwrap();
     assert_eq!(report.guard.mode, "off");
     assert_eq!(report.guard.clamped, [0, 0, 0]);
@@ -85,14 +85,10 @@ fn the_guard_keeps_the_ill_conditioned_solution_in_range() {
     let models = models();
     let refs: ChannelModels<'_> = [&models[0], &models[1], &models[2]];
     let (meas, _) = measurement();
-    let raw = reconstruct_model11(
-        &refs,
-        &meas,
-        &ReconParams { guard: Guard::Off, ..ReconParams::default() },
-        &NoProgress,
-    )
-    .unwrap()
-    .0;
+    let raw =
+        reconstruct_model11(&refs, &meas, &ReconParams::default().guard(Guard::Off), &NoProgress)
+            .unwrap()
+            .0;
     let training = [[-3.0, 0.0], [0.1, 0.4], [-0.2, 0.1]];
     let guard = Guard::Training(training);
     let bounds = guard.bounds([&[], &[], &[]]).unwrap();
@@ -100,7 +96,7 @@ fn the_guard_keeps_the_ill_conditioned_solution_in_range() {
     assert!(
         (bounds[0][1] - 2f32.ln()).abs() < 1e-6 && (bounds[0][0] + 3.0 + 2f32.ln()).abs() < 1e-6
     );
-    let params = ReconParams { guard, ..ReconParams::default() };
+    let params = ReconParams::default().guard(guard);
     let (rec, report) = reconstruct_model11(&refs, &meas, &params, &NoProgress).unwrap();
     assert_eq!(report.guard.mode, "training");
     assert_eq!(report.guard.bounds, Some(bounds));

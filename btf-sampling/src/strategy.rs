@@ -6,8 +6,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::{Error, PairRows, Result, SampleSet};
 
-/// How much a strategy may measure.
+/// How much a strategy may measure: [`Budget::pairs`] or [`Budget::product`], then the
+/// setters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct Budget {
     /// Number of direction pairs `ns` (ignored by `pmapN`, which has its own count; a
     /// product strategy uses it only when `lights`/`views` are not given).
@@ -27,6 +29,18 @@ impl Budget {
     /// A product budget of `lights × views` pairs.
     pub fn product(lights: usize, views: usize) -> Self {
         Budget { pairs: lights * views, lights: Some(lights), views: Some(views) }
+    }
+
+    /// The number of distinct lights of a product sampling, if fixed.
+    pub fn lights(mut self, lights: Option<usize>) -> Self {
+        self.lights = lights;
+        self
+    }
+
+    /// The number of distinct cameras of a product sampling, if fixed.
+    pub fn views(mut self, views: Option<usize>) -> Self {
+        self.views = views;
+        self
     }
 
     /// Checks that `pairs` direction pairs can make `(I_{p²}⊗M)U` of full column rank
@@ -57,7 +71,8 @@ impl Budget {
 /// A way of choosing which direction pairs to measure. Object-safe: the CLI holds a
 /// `Box<dyn MeasurementStrategy>` chosen with [`strategy_by_name`](crate::strategy_by_name).
 pub trait MeasurementStrategy: Send + Sync {
-    /// The strategy's name as [`strategy_by_name`](crate::strategy_by_name) knows it (`alg1`, `pmap7`, …).
+    /// The strategy's name as [`strategy_by_name`](crate::strategy_by_name) knows it
+    /// (`alg1`, `pmap7`, …).
     fn name(&self) -> &str;
 
     /// Chooses a sample set for `model` within `budget`. The same seed gives the same set.
@@ -76,8 +91,10 @@ pub trait MeasurementStrategy: Send + Sync {
     ) -> Result<SampleSet>;
 }
 
-/// Tuning of the strategies, all optional; every default is listed here.
+/// Tuning of the strategies, all optional; every default is listed here. Built from
+/// [`StrategyParams::default`] with the setters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[non_exhaustive]
 pub struct StrategyParams {
     /// Step limit: Algorithm 1 proposals (default 2000), swap proposals of the product
     /// optimisation (default 400), refinement swaps of greedy (default 200).
@@ -85,4 +102,18 @@ pub struct StrategyParams {
     /// Stop after this many proposals in a row are rejected (default: no such rule for
     /// Algorithm 1 and the product optimisation; 50 for greedy's refinement).
     pub patience: Option<usize>,
+}
+
+impl StrategyParams {
+    /// The step limit (`None`: each strategy's default).
+    pub fn steps(mut self, steps: Option<usize>) -> Self {
+        self.steps = steps;
+        self
+    }
+
+    /// The rejections in a row that stop a run (`None`: each strategy's default).
+    pub fn patience(mut self, patience: Option<usize>) -> Self {
+        self.patience = patience;
+        self
+    }
 }

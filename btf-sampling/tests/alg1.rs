@@ -86,7 +86,7 @@ fn kappa_never_increases() {
 #[test]
 fn same_seed_same_set_and_strategy_output() {
     let model = random_model(ModelKind::Abrdf, hemi(), 10, 4);
-    let params = StrategyParams { steps: Some(150), patience: None };
+    let params = StrategyParams::default().steps(Some(150));
     for name in ["alg1", "alg1-naive", "random", "pmap7", "pmap5", "product", "greedy"] {
         let s = strategy_by_name(name, &params).unwrap();
         let budget = if name == "product" { Budget::product(4, 5) } else { Budget::pairs(16) };

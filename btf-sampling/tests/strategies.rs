@@ -84,8 +84,7 @@ fn pmap_on_a_small_hemisphere_takes_every_direction_once() {
 #[test]
 fn product_has_exactly_l_by_v_pairs_and_beats_its_pmap_start() {
     let model = random_model(ModelKind::Abtf { patch: 2 }, hemi(), 30, 12);
-    let product =
-        strategy_by_name("product", &StrategyParams { steps: Some(60), patience: None }).unwrap();
+    let product = strategy_by_name("product", &StrategyParams::default().steps(Some(60))).unwrap();
     for (l, v) in [(4, 5), (6, 3), (8, 8)] {
         let set = product.select(&model, &Budget::product(l, v), 3, &NoProgress).unwrap();
         let cost = set.cost();
@@ -104,8 +103,7 @@ fn product_has_exactly_l_by_v_pairs_and_beats_its_pmap_start() {
     let model = random_model(ModelKind::Abrdf, dome, 60, 13);
     let pmap = strategy_by_name("pmap7", &StrategyParams::default()).unwrap();
     let p = pmap.select(&model, &Budget::pairs(1369), 0, &NoProgress).unwrap();
-    let product =
-        strategy_by_name("product", &StrategyParams { steps: Some(40), patience: None }).unwrap();
+    let product = strategy_by_name("product", &StrategyParams::default().steps(Some(40))).unwrap();
     let q = product.select(&model, &Budget::product(37, 37), 0, &NoProgress).unwrap();
     assert_eq!(q.cost().pairs, 1369);
     assert!(q.kappa <= p.kappa * (1.0 + 1e-12), "product {} vs pmap7 {}", q.kappa, p.kappa);
@@ -120,7 +118,8 @@ fn typed_builders_match_the_named_strategies() {
     use btf_sampling::greedy::Greedy;
     use btf_sampling::product::Product;
     let model = random_model(ModelKind::Abtf { patch: 2 }, hemi(), 30, 21);
-    let params = |steps, patience| StrategyParams { steps: Some(steps), patience: Some(patience) };
+    let params =
+        |steps, patience| StrategyParams::default().steps(Some(steps)).patience(Some(patience));
     let run = |s: &dyn MeasurementStrategy, budget: &Budget| {
         s.select(&model, budget, 5, &NoProgress).unwrap()
     };
@@ -154,7 +153,7 @@ fn typed_builders_match_the_named_strategies() {
 fn optimised_sets_beat_random_at_the_same_budget() {
     let model = random_model(ModelKind::Abtf { patch: 2 }, hemi(), 40, 14);
     let budget = Budget::pairs(14);
-    let params = StrategyParams { steps: Some(400), patience: None };
+    let params = StrategyParams::default().steps(Some(400));
     let kappa = |name: &str| {
         // Mean over seeds: a single random draw can be lucky.
         (0..4u64)

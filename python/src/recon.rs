@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use btf_color::ModelChannel;
 use btf_io::Limits;
 use btf_recon::{
-    CrossValidation, DEFAULT_BATCH_BYTES, DEFAULT_DIRECTION_TOLERANCE_DEG, Guard, Measurement,
-    Noise, ReconParams, Solver,
+    CrossValidation, DEFAULT_DIRECTION_TOLERANCE_DEG, Guard, Measurement, Noise, ReconParams,
+    Solver,
 };
 use ndarray::Array4;
 use numpy::PyArray4;
@@ -128,11 +128,7 @@ pub fn reconstruct(
         sample_set(samples)?.get().on(&lights, &views, &format!("the model {}", model.name()))?;
     let pairs =
         btf_recon::sample_pairs(&set, model.model.channel(ModelChannel::LogY)).py()?.to_vec();
-    let params = ReconParams {
-        solver: solver(ridge, seed)?,
-        batch_bytes: DEFAULT_BATCH_BYTES,
-        guard: guard(py, model, raw)?,
-    };
+    let params = ReconParams::default().solver(solver(ridge, seed)?).guard(guard(py, model, raw)?);
     let measured = match images.extract::<PathBuf>() {
         Ok(dir) => progress::run(py, None, |_| -> btf_recon::Result<Measurement> {
             Measurement::read_exr_dir(&dir, lights, views, tolerance, &Limits::default())?
@@ -205,11 +201,7 @@ pub fn evaluate<'py>(
         samples.get().on(&info.lights, &info.views, &format!("the model {}", model.name()))?;
     let pairs = btf_recon::sample_pairs(&set, model.model.channel(ModelChannel::LogY)).py()?;
     let noise = self::noise(noise, seed);
-    let params = ReconParams {
-        solver: solver(ridge, seed)?,
-        batch_bytes: DEFAULT_BATCH_BYTES,
-        guard: guard(py, model, raw)?,
-    };
+    let params = ReconParams::default().solver(solver(ridge, seed)?).guard(guard(py, model, raw)?);
     let channels = model.channels();
     let (evaluation, _rec) = progress::run(py, progress, |sink| {
         btf_recon::evaluate(&channels, full, pairs, noise.as_ref(), &params, sink)

@@ -142,11 +142,11 @@ pub fn sample(
     let channel = ModelChannel::from_name(channel).ok_or_else(|| {
         value_error(format!("unknown channel {channel:?} (log_y, u_over_y, v_over_y)"))
     })?;
-    let params = StrategyParams { steps, patience };
+    let params = StrategyParams::default().steps(steps).patience(patience);
     let strategy = strategy_by_name(strategy, &params).py()?;
     let owner = model.get();
     let basis = owner.model.channel(channel);
-    let budget = Budget { pairs: budget, lights, views };
+    let budget = Budget::pairs(budget).lights(lights).views(views);
     let start = Instant::now();
     let set =
         progress::run(py, progress, |sink| strategy.select(basis, &budget, seed, sink))?.py()?;

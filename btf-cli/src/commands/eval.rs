@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::bail;
-use btf_recon::{DEFAULT_BATCH_BYTES, Noise, ReconParams, difference_map, evaluate};
+use btf_recon::{Noise, ReconParams, difference_map, evaluate};
 
 use super::guard_for;
 use btf_sampling::SampleSetFile;
@@ -110,11 +110,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     )?;
     let pairs = btf_recon::sample_pairs(&set, model.channel(btf_color::ModelChannel::LogY))?;
     let noise = args.noise.map(|(shot, read)| Noise { shot, read, seed: args.seed });
-    let params = ReconParams {
-        solver: solver(args.ridge, args.seed),
-        batch_bytes: DEFAULT_BATCH_BYTES,
-        guard: guard_for(&model, &args.model, args.raw),
-    };
+    let params = ReconParams::default().solver(solver(args.ridge, args.seed)).guard(guard_for(
+        &model,
+        &args.model,
+        args.raw,
+    ));
     let (eval, rec) =
         evaluate(&channel_refs(&model), &full, pairs, noise.as_ref(), &params, &bars)?;
     if let (Some((l, v)), Some(path)) = (args.error_image, &args.output) {

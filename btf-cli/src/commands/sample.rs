@@ -66,13 +66,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let channel = ModelChannel::from_name(&args.channel).with_context(|| {
         format!("unknown channel {:?} (log_y, u_over_y, v_over_y)", args.channel)
     })?;
-    let params = StrategyParams { steps: args.steps, patience: args.patience };
+    let params = StrategyParams::default().steps(args.steps).patience(args.patience);
     let strategy = strategy_by_name(&args.strategy, &params)?;
     let cluster = ClusterModel::load(&args.model)
         .with_context(|| format!("loading the model {}", args.model.display()))?;
     let model = cluster.channel(channel);
     let pairs = args.budget.unwrap_or_else(|| paper_share(model.pairs()));
-    let budget = Budget { pairs, lights: args.lights, views: args.views };
+    let budget = Budget::pairs(pairs).lights(args.lights).views(args.views);
     let start = std::time::Instant::now();
     let set = strategy.select(model, &budget, args.seed, &Bars::new())?;
     let seconds = start.elapsed().as_secs_f64();

@@ -234,7 +234,7 @@ impl<'a> Evaluator<'a> {
     /// rank-deficient (the paper's pseudo-inverse refuses it), with the cross-validated
     /// ridge solution instead, and says so (`true`).
     fn evaluate(&self, set: &SampleSet, watch: &Watch) -> Result<(Evaluation, bool)> {
-        let plain = ReconParams { guard: self.guard.clone(), ..ReconParams::default() };
+        let plain = ReconParams::default().guard(self.guard.clone());
         let run = |params: &ReconParams| {
             let models = self.model.linear_models();
             let projection = Some(self.projection);
@@ -256,7 +256,7 @@ impl<'a> Evaluator<'a> {
                     set.strategy
                 );
                 let cv = CrossValidation { seed: set.seed, ..CrossValidation::default() };
-                let ridge = ReconParams { solver: Solver::RidgeCv(cv), ..plain };
+                let ridge = plain.solver(Solver::RidgeCv(cv));
                 Ok((watch.check(run(&ridge))?, true))
             }
             other => Ok((watch.check(other)?, false)),
@@ -273,7 +273,7 @@ fn measure(
     evaluator: &Evaluator,
     watch: &Watch,
 ) -> Result<StrategyRow> {
-    let tuning = StrategyParams { steps: Some(params.steps), patience: params.patience };
+    let tuning = StrategyParams::default().steps(Some(params.steps)).patience(params.patience);
     let strategy = strategy_by_name(&key.strategy, &tuning)?;
     // A dome's product is square here: as many lights as cameras.
     let budget = if key.strategy == "product" {

@@ -11,9 +11,9 @@ use anyhow::{Context, bail};
 use btf_io::{Format, Limits, WriteOptions};
 use btf_model::{ClusterModel, LinearModel, ModelInfo};
 use btf_recon::{
-    ChannelModels, CrossValidation, DEFAULT_BATCH_BYTES, DEFAULT_DIRECTION_TOLERANCE_DEG,
-    Measurement, ModelChoice, ReconParams, ReconReport, ReconTile, Solver, choose_model,
-    reconstruct_material_rows, tile_rows,
+    ChannelModels, CrossValidation, DEFAULT_DIRECTION_TOLERANCE_DEG, Measurement, ModelChoice,
+    ReconParams, ReconReport, ReconTile, Solver, choose_model, reconstruct_material_rows,
+    tile_rows,
 };
 use btf_sampling::SampleSetFile;
 
@@ -263,11 +263,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         (0, None)
     };
-    let params = ReconParams {
-        solver,
-        batch_bytes: DEFAULT_BATCH_BYTES,
-        guard: super::guard_for(&models[chosen], &files[chosen], args.raw),
-    };
+    let params = ReconParams::default().solver(solver).guard(super::guard_for(
+        &models[chosen],
+        &files[chosen],
+        args.raw,
+    ));
     if args.factored {
         let format = format.expect("--factored excludes --tile");
         let model = (&models[chosen], files[chosen].as_path());
