@@ -238,7 +238,10 @@ pub fn projection_error(
 }
 
 /// Orthonormal columns spanning the numerically non-null range of `r`, orthogonal to `u1`.
-fn residual_basis(u1: ArrayView2<'_, f32>, r: ArrayView2<'_, f32>) -> Result<Array2<f32>> {
+pub(crate) fn residual_basis(
+    u1: ArrayView2<'_, f32>,
+    r: ArrayView2<'_, f32>,
+) -> Result<Array2<f32>> {
     let (d, q) = r.dim();
     let k1 = u1.ncols();
     if q == 0 || k1 >= d {

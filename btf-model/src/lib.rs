@@ -11,8 +11,9 @@
 //! - data: [`abrdf_matrix`] (a zero-copy view), [`abtf_matrix`] / [`abtf_matrix_into`]
 //!   over a [`PatchLayout`];
 //! - fitters: [`Fitter`] (EM-PCA, exact SVD, randomized SVD) → [`EigenSpace`];
-//! - merging: [`EigenSpace::merge`] (Hall, Marshall & Martin 2000), [`merge_tree`],
-//!   [`TreeMerge`]; factored inputs: [`eigenspace_of_factors`];
+//! - merging: [`EigenSpace::merge`] (Hall, Marshall & Martin 2000), [`BlockMerge`] (many
+//!   models, one rotation: what the cluster fits use), [`merge_tree`], [`TreeMerge`];
+//!   factored inputs: [`eigenspace_of_factors`];
 //! - clusters: [`fit_cluster`] (or [`fit_material`] jobs + [`merge_checkpoints`]) →
 //!   [`ClusterModel`], saved as a safetensors model file ([`ClusterModel::save`]).
 //!
@@ -25,6 +26,7 @@
 //! assert!(model.projection_error(d.view()).unwrap() < 1e-5);
 //! ```
 
+mod block_merge;
 mod cluster;
 mod data;
 mod eigen;
@@ -42,6 +44,7 @@ pub use file::{
     tool_version,
 };
 
+pub use block_merge::BlockMerge;
 pub use data::{PatchLayout, abrdf_matrix, abtf_matrix, abtf_matrix_into, patch_positions};
 pub use eigen::{
     EigenSpace, TreeMerge, eigenspace_of_abtf_factors, eigenspace_of_factors, merge_tree,

@@ -22,7 +22,7 @@ pub(crate) fn pair_set(
         btf_core::Error::DuplicatePair { light, view, .. } => {
             Error::DuplicatePair { light, view, what }
         }
-        other => Error::Io(other),
+        other => other.into(),
     })?;
     if set.is_empty() {
         return Err(Error::invalid_parameter("measured pairs", format!("the {what} is empty")));

@@ -23,16 +23,19 @@ use crate::{Budget, Error, MeasurementStrategy, PairRows, Result, SampleSet};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ParabolicMap {
     grid: usize,
-    name: &'static str,
+    /// `pmap{grid}` in ASCII, inline so the strategy stays `Copy`: "pmap" and at most 20
+    /// digits.
+    name: [u8; 24],
+    name_len: u8,
 }
 
 impl ParabolicMap {
     /// The strategy for an `grid × grid` parabolic grid (`pmap7`: `grid = 7`).
     pub fn new(grid: usize) -> Self {
-        // Names live as long as the program; a leaked string per distinct grid is fine.
-        let name =
-            if grid == 7 { "pmap7" } else { Box::leak(format!("pmap{grid}").into_boxed_str()) };
-        ParabolicMap { grid, name }
+        let text = format!("pmap{grid}");
+        let mut name = [0u8; 24];
+        name[..text.len()].copy_from_slice(text.as_bytes());
+        ParabolicMap { grid, name, name_len: text.len() as u8 }
     }
 
     /// The grid edge `N`.
@@ -86,7 +89,7 @@ impl ParabolicMap {
 
 impl MeasurementStrategy for ParabolicMap {
     fn name(&self) -> &str {
-        self.name
+        std::str::from_utf8(&self.name[..usize::from(self.name_len)]).expect("ASCII")
     }
 
     fn select(
@@ -106,6 +109,6 @@ impl MeasurementStrategy for ParabolicMap {
         let pr = PairRows::new(model);
         Budget::check_pairs(rows.len(), &pr)?;
         let kappa = pr.kappa_gram(&rows)?;
-        Ok(SampleSet::from_rows(&rows, model, self.name, seed, kappa))
+        Ok(SampleSet::from_rows(&rows, model, self.name(), seed, kappa))
     }
 }

@@ -47,6 +47,9 @@ fn pmap_grid_counts_match_the_disk() {
             .count();
         assert_eq!(ParabolicMap::new(n).centres().len(), want, "N = {n}");
     }
+    for n in [1, 7, 15, 123_456, usize::MAX] {
+        assert_eq!(ParabolicMap::new(n).name(), format!("pmap{n}"));
+    }
     for p in ParabolicMap::new(9).centres() {
         let d = Direction::from_parabolic(p);
         let back = d.to_parabolic();

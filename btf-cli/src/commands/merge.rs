@@ -11,8 +11,8 @@ use btf_model::{ClusterModel, merge_checkpoints};
 #[command(after_help = "Examples:\n  \
     btf merge carpet-abrdf.safetensors cloth-abrdf.safetensors … --keep 2048 -o global-abrdf.safetensors\n  \
     btf merge ckpt/ -o gravel-abtf.safetensors        (the last step of a sharded fit)\n\n\
-    Model files are merged as eigenspaces (Hall, Marshall & Martin), without the data, along\n\
-    a balanced tree; they must share kind, patch size, samplings and mean setting. A folder\n\
+    Model files are merged as eigenspaces (Hall, Marshall & Martin), without the data, all at\n\
+    once; they must share kind, patch size, samplings and mean setting. A folder\n\
     is read as the checkpoints of `btf fit-material` jobs (same as `btf fit --merge DIR`).")]
 pub struct Args {
     /// Model files, or one checkpoint folder.

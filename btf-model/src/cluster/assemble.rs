@@ -1,4 +1,4 @@
-//! The cluster model from the three merge trees, and the union of the materials' value
+//! The cluster model from the three channels' merges, and the union of the materials' value
 //! ranges.
 
 use std::time::Instant;
@@ -6,7 +6,7 @@ use std::time::Instant;
 use btf_color::ModelChannel;
 use btf_core::Sampling;
 
-use crate::{ChannelModel, ClusterModel, Result, TreeMerge};
+use crate::{BlockMerge, ChannelModel, ClusterModel, Result};
 
 use super::*;
 
@@ -29,7 +29,7 @@ pub(super) fn add_ranges(
 }
 
 pub(super) fn assemble(
-    trees: [TreeMerge; 3],
+    merges: [BlockMerge; 3],
     params: &ClusterFitParams,
     lights: &Sampling,
     views: &Sampling,
@@ -37,9 +37,9 @@ pub(super) fn assemble(
     samples: u64,
 ) -> Result<ClusterModel> {
     let mut channels = Vec::with_capacity(3);
-    for (c, tree) in ModelChannel::ALL.into_iter().zip(trees) {
+    for (c, merge) in ModelChannel::ALL.into_iter().zip(merges) {
         let t = Instant::now();
-        let space = tree.finish()?;
+        let space = merge.finish()?;
         log::info!(
             "merged {}: {} components in {:.1} s",
             c.name(),

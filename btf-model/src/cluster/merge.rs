@@ -4,14 +4,14 @@ use std::path::{Path, PathBuf};
 
 use btf_color::ModelChannel;
 
-use crate::{ClusterModel, Error, Result, TreeMerge};
+use crate::{BlockMerge, ClusterModel, Error, Result};
 
 use super::assemble::{add_ranges, assemble};
 use super::checkpoint::is_checkpoint_name;
 use super::*;
 
 /// The final step of a sharded fit: merges every checkpoint in `dir` (as written by
-/// [`fit_material`] jobs) into the cluster model, in material order along the same tree
+/// [`fit_material`] jobs) into the cluster model, in material order by the same [`BlockMerge`]
 /// as [`fit_cluster`], keeping `keep` components (default: the `keep` the jobs were run
 /// with). Only files named as [`Checkpoint::file_name`] makes them are considered; only
 /// headers are read up front, each basis is loaded when its turn comes.
@@ -90,7 +90,7 @@ pub fn merge_checkpoints(dir: &Path, keep: Option<usize>) -> Result<ClusterModel
         params.keep = k;
     }
     params.check()?;
-    let mut trees: [TreeMerge; 3] = std::array::from_fn(|_| TreeMerge::new(params.keep));
+    let mut merges: [BlockMerge; 3] = std::array::from_fn(|_| BlockMerge::new(params.keep));
     let mut samples = 0u64;
     let (mut range, mut range_known) = (None, true);
     for slot in &slots {
@@ -101,10 +101,10 @@ pub fn merge_checkpoints(dir: &Path, keep: Option<usize>) -> Result<ClusterModel
                 samples += ck.space.samples;
             }
             ranges[c.index()] = ck.value_range;
-            trees[c.index()].push(ck.space)?;
+            merges[c.index()].push(ck.space)?;
         }
         add_ranges(&mut range, &mut range_known, ranges);
     }
-    Ok(assemble(trees, &params, &first.lights, &first.views, names, samples)?
+    Ok(assemble(merges, &params, &first.lights, &first.views, names, samples)?
         .with_value_range(range.filter(|_| range_known)))
 }

@@ -1,8 +1,10 @@
 //! Fitting the model of a material cluster (method.md §3): per material and channel an
-//! eigenspace, each written as a checkpoint, then a balanced tree merge.
+//! eigenspace, each written as a checkpoint, then one [`BlockMerge`](crate::BlockMerge) per
+//! channel.
 //!
 //! Materials stream one at a time from a [`MaterialSource`]; only one material (and, per
-//! channel, its one data matrix) is in memory, plus the `O(log N)` partial merges.
+//! channel, its one data matrix) is in memory, plus per channel the
+//! merged basis so far (at most `2·keep` columns, or `keep` and the widest model).
 //! Materials stored as factors (DFMF) are fitted from the factors without their product
 //! (see [`fit_material`]).
 //! Parallelism is one level only: materials are fitted one after the other and the big

@@ -1,8 +1,8 @@
-//! The one-process cluster fit: every material in turn, merged along the tree as it goes.
+//! The one-process cluster fit: every material in turn, merged as it goes.
 
 use btf_core::{Flow, MaterialSource, Progress, Sampling};
 
-use crate::{ClusterModel, Error, Result, TreeMerge};
+use crate::{BlockMerge, ClusterModel, Error, Result};
 
 use super::assemble::{add_ranges, assemble};
 use super::material::fit_material_inner;
@@ -26,7 +26,7 @@ pub enum FitOutcome {
 
 /// Fits the model of all materials of `source`: per material and channel an eigenspace
 /// (checkpointed when `params.checkpoint_dir` is set; existing checkpoints are reused, so
-/// an interrupted fit resumes), merged along a balanced tree to `params.keep` components.
+/// an interrupted fit resumes), merged by a [`BlockMerge`] to `params.keep` components.
 ///
 /// Progress: one task `fit` of `3·materials` units, one per (material, channel); when
 /// [`Progress::advance`] answers [`Flow::Stop`] the fit ends after that checkpoint with
@@ -50,7 +50,7 @@ pub fn fit_cluster(
         log::debug!("no checkpoint folder: an interrupted fit starts again from the beginning");
     }
     progress.begin("fit", 3 * total as u64);
-    let mut trees: [TreeMerge; 3] = std::array::from_fn(|_| TreeMerge::new(params.keep));
+    let mut merges: [BlockMerge; 3] = std::array::from_fn(|_| BlockMerge::new(params.keep));
     let mut materials = Vec::with_capacity(total);
     let mut samples = 0u64;
     let mut samplings: Option<(Sampling, Sampling)> = None;
@@ -86,8 +86,8 @@ pub fn fit_cluster(
         samples += fit.channels[0].samples;
         add_ranges(&mut range, &mut range_known, fit.value_ranges);
         materials.push(fit.name);
-        for (tree, space) in trees.iter_mut().zip(fit.channels) {
-            tree.push(space)?;
+        for (merge, space) in merges.iter_mut().zip(fit.channels) {
+            merge.push(space)?;
         }
         if stop {
             progress.finish();
@@ -96,7 +96,7 @@ pub fn fit_cluster(
     }
     progress.finish();
     let (lights, views) = samplings.expect("at least one material");
-    let model = assemble(trees, params, &lights, &views, materials, samples)?
+    let model = assemble(merges, params, &lights, &views, materials, samples)?
         .with_value_range(range.filter(|_| range_known));
     Ok(FitOutcome::Done(model))
 }

@@ -17,7 +17,7 @@ use btf_color::ModelChannel;
 use serde::Serialize;
 
 use crate::tensors::Tensor;
-use crate::{ChannelModel, EigenSpace, Error, LinearModel, Result, TreeMerge};
+use crate::{BlockMerge, ChannelModel, EigenSpace, Error, LinearModel, Result};
 use validate::validate;
 
 pub use info::ModelInfo;
@@ -248,8 +248,8 @@ impl ClusterModel {
         Ok(ClusterModel { channels, info })
     }
 
-    /// Merges cluster models (e.g. the per-cluster ABRDF models into a global one) along a
-    /// balanced tree, keeping at most `keep` components per channel. The material lists are
+    /// Merges cluster models (e.g. the per-cluster ABRDF models into a global one) with a
+    /// [`BlockMerge`], keeping at most `keep` components per channel. The material lists are
     /// concatenated; the fit parameters of the result are `{"merged": [...]}`.
     ///
     /// # Errors
@@ -283,11 +283,11 @@ impl ClusterModel {
         }
         let mut channels = Vec::with_capacity(3);
         for c in ModelChannel::ALL {
-            let mut tree = TreeMerge::new(keep);
+            let mut merge = BlockMerge::new(keep);
             for m in models {
-                tree.push(m.channel(c).to_eigenspace(m.info.samples))?;
+                merge.push(m.channel(c).to_eigenspace(m.info.samples))?;
             }
-            let space: EigenSpace = tree.finish()?;
+            let space: EigenSpace = merge.finish()?;
             channels.push(ChannelModel::from_eigenspace(
                 first.info.kind,
                 c,

@@ -1,5 +1,6 @@
 //! API tests of `btf-model` (one test binary).
 
+mod block_merge;
 mod cluster;
 mod common;
 mod factored;
