@@ -1,6 +1,6 @@
 //! The merge step of a cluster fit on its own: the checkpoints of a fit (one eigenspace per
 //! material and channel, e.g. from `paper_scale MATERIALS SIZE DIR`) merged by the tree of
-//! pairwise merges ([`TreeMerge`]) and by the block merge ([`BlockMerge`]) the fits use,
+//! pairwise merges (`merge_tree`) and by the block merge (`BlockMerge`) the fits use,
 //! alternately, on the same leaves, with the time of each and how far the two models
 //! differ:
 //!
@@ -17,7 +17,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use btf_color::ModelChannel;
-use btf_model::{BlockMerge, Checkpoint, EigenSpace, TreeMerge};
+use btf_model::{BlockMerge, Checkpoint, EigenSpace, merge_tree};
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -52,11 +52,7 @@ fn main() {
         let (mut tree, mut block) = (None, None);
         for round in 0..rounds {
             let t = Instant::now();
-            let mut merge = TreeMerge::new(keep);
-            for s in spaces.iter().cloned() {
-                merge.push(s).expect("tree merge");
-            }
-            tree = Some(merge.finish().expect("tree merge"));
+            tree = Some(merge_tree(spaces.clone(), keep).expect("tree merge"));
             let tree_s = t.elapsed().as_secs_f64();
             let t = Instant::now();
             let mut merge = BlockMerge::new(keep);

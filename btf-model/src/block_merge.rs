@@ -200,7 +200,6 @@ impl Stack {
         coef.slice_mut(s![..b, c..]).assign(&g.mapv(f64::from));
         coef.slice_mut(s![b.., c..]).assign(&t.mapv(f64::from));
         self.coef = coef;
-        self.basis.truncate(self.dim * b);
         self.basis.reserve_exact(self.dim * kq);
         for col in new.columns() {
             self.basis.extend(col.iter().copied());
