@@ -14,7 +14,7 @@ use crate::cv::CvReport;
 use crate::guard::{Guard, GuardReport, clamp_values, zero_negative_rgb};
 use crate::measurement::{Measurement, Noise};
 use crate::metrics::{self, ChannelErrors};
-use crate::patches::{DEFAULT_BATCH_BYTES, PatchGrid};
+use crate::patches::{self, DEFAULT_BATCH_BYTES, PatchGrid};
 use crate::reconstructor::{Reconstructor, SolveInfo, Solver, project_into};
 use crate::{Error, Result};
 
@@ -170,13 +170,16 @@ pub fn reconstruct_model11_rows(
     )?;
     let (n, ns) = (out.pairs(), meas.pairs().len());
     let plane = out.texels() * n;
-    // The rows whose patches cover the band, per channel model: [y0, y1).
+    // The rows whose patches cover the band, in whole batches as the whole texture cuts
+    // them, per channel model: [y0, y1).
     let mut crops = Vec::with_capacity(3);
     for model in models {
         let p = model.kind().patch();
         PatchGrid::new(w, h, p)?;
-        let (y0, y1) = (rows.start.saturating_sub(p - 1), (rows.end + p - 1).min(h));
-        crops.push((y0, y1, PatchGrid::new(w, y1 - y0, p)?));
+        let (r, _) =
+            patches::batch_shape(w, p, ns, model.components(), model.pairs(), params.batch_bytes);
+        let crop = patches::crop_rows(&rows, h, p, r);
+        crops.push((crop.start, crop.end, PatchGrid::new(w, crop.len(), p)?));
     }
     progress.begin("reconstruct", crops.iter().map(|c| c.2.positions() as u64).sum());
     let mut reports = Vec::with_capacity(3);

@@ -13,11 +13,17 @@
 //! batch's input values into one matrix, one GEMM for the coefficients, one for the
 //! reconstruction, scatter-add into the output; nothing is allocated per patch.
 //!
-//! A batch never spans two rows of patch positions: each row is cut into batches from its
-//! left end. A band of texel rows reconstructed from a crop of the texture (with the
-//! `p − 1` rows around it) then meets exactly the batches, GEMM shapes and summation order
-//! of the whole texture, so its values are bit-identical to the whole texture's
+//! Batches follow the rows of patch positions ([`batch_shape`]): when a whole row fits in a
+//! batch, a batch is `r` whole rows, the rows `[g·r, (g + 1)·r)` of the texture; otherwise
+//! each row is cut into batches from its left end. The `basis · coefficients` product,
+//! which reads the whole `p²n × k` basis once per batch, then has as many columns as the
+//! memory allows rather than at most one row's. A band of texel rows reconstructed from a
+//! crop of the texture whose first row of positions is a multiple of `r`
+//! ([`crop_rows`]) meets exactly the batches, GEMM shapes and summation order of the whole
+//! texture, so its values are bit-identical to the whole texture's
 //! (`reconstruct_model11_rows`, tiled reconstruction).
+
+use std::ops::Range;
 
 use btf_core::{Flow, Progress};
 use ndarray::{ArrayView2, ArrayViewMut2, ShapeBuilder};
@@ -103,9 +109,51 @@ fn axis_coverage(len: usize, p: usize, i: usize) -> usize {
 }
 
 /// Default memory for one batch's buffers (gathered input, coefficients, reconstructed
-/// patches): 64 MiB. Large enough that the GEMMs run near peak (hundreds of columns at
-/// dome size), small next to the output BTF.
-pub const DEFAULT_BATCH_BYTES: usize = 64 << 20;
+/// patches): 512 MiB. An ABTF patch column at dome size (p = 3, 151 × 151 directions)
+/// takes 0.9–1.7 MB, so a batch holds a whole row of positions of a 128-texel texture
+/// twice over, or one of a 400-texel texture; ABRDF columns are 9 times smaller. Small next
+/// to the output BTF (5.7 GB per channel at 400 × 400 texels).
+pub const DEFAULT_BATCH_BYTES: usize = 512 << 20;
+
+/// Bytes one patch position takes in a batch: `p²s` gathered inputs, `k` coefficients and
+/// `p²n` reconstructed values, f32.
+fn column_bytes(patch: usize, s: usize, k: usize, n: usize) -> usize {
+    4 * (patch * patch * (s + n) + k)
+}
+
+/// How [`blend_patches`] cuts a texture `width` texels wide into batches, for patches of
+/// edge `patch`, `s` inputs and `n` outputs per texel and `k` coefficients: `(r, c)`, `r`
+/// whole rows of positions (`c = r·(W − p + 1)` positions) when a row fits in
+/// `batch_bytes`, else pieces of `c` positions of one row (`r = 1`). Depends on the width,
+/// never on the height, so a crop of the texture's rows is cut the same way.
+pub(crate) fn batch_shape(
+    width: usize,
+    patch: usize,
+    s: usize,
+    k: usize,
+    n: usize,
+    batch_bytes: usize,
+) -> (usize, usize) {
+    let nx = width + 1 - patch;
+    let columns = (batch_bytes / column_bytes(patch, s, k, n)).max(1);
+    if columns >= nx { (columns / nx, columns / nx * nx) } else { (1, columns) }
+}
+
+/// The texel rows `[y0, y1)` of the crop from which a band of texel rows `rows` of a
+/// texture `height` rows high is reconstructed bit-identically: the band's covering patch
+/// positions (its rows and `p − 1` either side), widened to whole batches of `r` rows of
+/// positions ([`batch_shape`]) aligned as the whole texture's.
+pub(crate) fn crop_rows(
+    rows: &Range<usize>,
+    height: usize,
+    patch: usize,
+    r: usize,
+) -> Range<usize> {
+    let positions = height + 1 - patch;
+    let first = rows.start.saturating_sub(patch - 1) / r * r;
+    let last = rows.end.min(positions).div_ceil(r).saturating_mul(r).min(positions);
+    first..last + patch - 1
+}
 
 /// Reconstruct-and-blend: for every patch position, `basis · (op · gathered) + offset`,
 /// blended into `out` as the mean over the patches containing each texel.
@@ -148,16 +196,19 @@ pub(crate) fn blend_patches(
 
     let positions = grid.positions();
     let nx = grid.columns();
-    let per_column = 4 * (p2 * s + k + p2 * n);
-    let batch = (batch_bytes / per_column.max(1)).clamp(1, nx);
+    let (_, batch) = batch_shape(grid.width, grid.patch, s, k, n, batch_bytes);
+    let whole_rows = batch >= nx;
+    // One batch at most: the buffers need not be larger than the texture.
+    let batch = batch.min(positions);
     let mut gathered = vec![0.0f32; p2 * s * batch];
     let mut coefs = vec![0.0f32; k * batch];
     let mut patches = vec![0.0f32; p2 * n * batch];
 
     let mut j0 = 0;
     while j0 < positions {
-        // Up to `batch` positions, never past the end of the current row of positions.
-        let bc = batch.min(nx - j0 % nx);
+        // `r` whole rows at a time from the first row; or up to `batch` positions, never
+        // past the end of the current row.
+        let bc = if whole_rows { batch.min(positions - j0) } else { batch.min(nx - j0 % nx) };
         gather(grid, src, s, j0, &mut gathered[..p2 * s * bc]);
         {
             let g = ArrayView2::from_shape((p2 * s, bc).f(), &gathered[..p2 * s * bc])
@@ -343,6 +394,83 @@ mod tests {
                             "batch {cols} ({x},{y}): {got} vs {want}"
                         );
                     }
+                }
+            }
+        }
+    }
+
+    /// A crop holds every position whose patch covers a band texel, starts on a batch
+    /// boundary of the whole texture and ends on one or at the texture's end.
+    #[test]
+    fn crops_cover_the_band_in_whole_batches() {
+        for h in 3..12 {
+            for p in 1..=3.min(h) {
+                let positions = h + 1 - p;
+                for r in 1..6 {
+                    for start in 0..h {
+                        for end in start + 1..=h {
+                            let crop = crop_rows(&(start..end), h, p, r);
+                            let pos = crop.start..crop.end + 1 - p;
+                            assert!(
+                                crop.end <= h && pos.start % r == 0,
+                                "{h} {p} {r} {start}..{end}"
+                            );
+                            assert!(pos.end % r == 0 || pos.end == positions);
+                            for y0 in 0..positions {
+                                // Position row y0 covers texel rows y0..y0 + p.
+                                if y0 < end && start < y0 + p {
+                                    assert!(pos.contains(&y0), "{h} {p} {r} {start}..{end}: {y0}");
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// With random operators, every band blended from its crop holds the bits of those rows
+    /// of the whole texture, for batches of one position, part of a row, one row and
+    /// several rows.
+    #[test]
+    fn crops_blend_bit_identically_to_the_whole() {
+        let (w, h, p, s, n, k) = (6, 9, 3, 2, 3, 4);
+        let value = |i: usize| ((i * 2654435761) % 1000) as f32 / 997.0 - 0.5;
+        let src: Vec<f32> = (0..w * h * s).map(value).collect();
+        let op = Array2::from_shape_fn((k, p * p * s).f(), |(a, b)| value(a * 31 + b * 7 + 1));
+        let basis = Array2::from_shape_fn((p * p * n, k).f(), |(a, b)| value(a * 13 + b * 17 + 2));
+        let blend = |rows: &Range<usize>, bytes: usize| {
+            let grid = PatchGrid::new(w, rows.len(), p).unwrap();
+            let mut out = vec![0.0f32; grid.texels() * n];
+            let src = &src[rows.start * w * s..rows.end * w * s];
+            blend_patches(
+                grid,
+                src,
+                s,
+                op.view(),
+                basis.view(),
+                None,
+                &mut out,
+                bytes,
+                &NoProgress,
+            )
+            .unwrap();
+            out
+        };
+        for columns in [1, 3, 4, 8, 12, 20, 100] {
+            let bytes = columns * column_bytes(p, s, k, n);
+            let (r, _) = batch_shape(w, p, s, k, n, bytes);
+            let whole = blend(&(0..h), bytes);
+            for start in 0..h {
+                for end in start + 1..=h {
+                    let crop = crop_rows(&(start..end), h, p, r);
+                    let out = blend(&crop, bytes);
+                    let band = &out[(start - crop.start) * w * n..(end - crop.start) * w * n];
+                    let want = &whole[start * w * n..end * w * n];
+                    assert!(
+                        band.iter().zip(want).all(|(a, b)| a.to_bits() == b.to_bits()),
+                        "{columns} columns (r = {r}): band {start}..{end} differs"
+                    );
                 }
             }
         }

@@ -649,8 +649,10 @@ fn bands_are_bit_identical_to_the_whole() {
             // A patch column of the ABTF case takes 4·(9·8 + 20 + 9·121) = 4724 bytes: 600
             // bytes make batches of one column, 9448 of two (so a row of 5 positions is cut
             // and, without the row rule, batches would straddle rows and reorder sums of
-            // three and more contributions), the default one batch per row.
-            for batch_bytes in [600, 9448, ReconParams::default().batch_bytes] {
+            // three and more contributions), 47240 of two whole rows (so a band's crop must
+            // start on an even row of positions), the default one batch of all 7 rows. An
+            // ABRDF column takes 4·(8 + 6 + 121) = 540 bytes: one column, 2 rows of 7, all.
+            for batch_bytes in [600, 9448, 47240, ReconParams::default().batch_bytes] {
                 let params = base.clone().batch_bytes(batch_bytes);
                 let (whole, report) =
                     reconstruct_material(&refs, &meas, &params, &NoProgress).unwrap();

@@ -193,10 +193,11 @@ impl Alg1Run {
         }
         progress.finish();
         log::info!(
-            "alg1: {} steps, {} accepted, κ = {:.6}",
+            "alg1: {} steps, {} accepted, κ = {:.6}, {} inertia evaluations",
             self.steps,
             self.accepted,
-            self.kappa()
+            self.kappa(),
+            self.tracker.evaluations()
         );
         Ok(())
     }

@@ -319,7 +319,9 @@ fn reconstruct_steps(
     let measured_rows = p * p * ns;
     // Model bases (f32), the measurement in RGB and colour model 11, one channel's
     // operator: MU, its SVD and the operator in f64, the f32 operator; the band's output,
-    // the crop around it for one channel, the patch batches.
+    // the crop around it for one channel, the patch batches. The crop is widened to whole
+    // batches of rows of patch positions, at most 2(r − 1) rows more for batches of r
+    // rows, which take less than two batches' memory.
     let tile_bytes = 4 * rows * k_sum
         + 2 * 12 * w * h * ns
         + 8 * measured_rows * k_max * 3
@@ -327,7 +329,7 @@ fn reconstruct_steps(
         + 4 * measured_rows * k_max
         + 12 * band * w * n
         + 4 * (band + 2 * (p - 1)) * w * n
-        + btf_recon::DEFAULT_BATCH_BYTES as u64;
+        + 3 * btf_recon::DEFAULT_BATCH_BYTES as u64;
     // The whole texture, and the writer's work on it: the DFMF writer's colour-model copy
     // and factorisation took 4 times the texture at 24×24 texels on ubo81 (238 MiB peak).
     let whole = 12 * w * h * n;
