@@ -110,9 +110,10 @@ fn axis_coverage(len: usize, p: usize, i: usize) -> usize {
 
 /// Default memory for one batch's buffers (gathered input, coefficients, reconstructed
 /// patches): 512 MiB. An ABTF patch column at dome size (p = 3, 151 × 151 directions)
-/// takes 0.9–1.7 MB, so a batch holds a whole row of positions of a 128-texel texture
-/// twice over, or one of a 400-texel texture; ABRDF columns are 9 times smaller. Small next
-/// to the output BTF (5.7 GB per channel at 400 × 400 texels).
+/// takes 0.9 MB to reconstruct and 1.6 MB to project, so a batch holds 2–4 rows of
+/// positions of a 128-texel texture and, for reconstruction, one of a 400-texel texture;
+/// ABRDF columns are 9 times smaller. Small next to the output BTF (1.5 GB per channel at
+/// 128 × 128 texels).
 pub const DEFAULT_BATCH_BYTES: usize = 512 << 20;
 
 /// Bytes one patch position takes in a batch: `p²s` gathered inputs, `k` coefficients and
