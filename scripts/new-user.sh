@@ -16,6 +16,12 @@ WORK="$ROOT/target/new-user"
 CLONE="$WORK/clone"
 export CARGO_TARGET_DIR="$ROOT/target"
 unset RUST_LOG
+# Cargo hashes workspace crates by their path relative to the workspace root, so the copy's
+# crates are this checkout's: the copy's release build takes over their fingerprints, which
+# then name the copy's sources, and `cargo build --release` here would keep the copy's binary
+# however this checkout's sources change. Forget them when done: this checkout's next
+# release build compiles its own crates again (the third-party ones stay shared).
+trap 'rm -rf "$CARGO_TARGET_DIR"/release/.fingerprint/btf-*' EXIT
 passed=0
 failed=0
 
