@@ -7,8 +7,9 @@
 # The clone is a copy of this checkout's tracked and unignored files (so uncommitted work is
 # checked too) at a fixed path under target/, with modification times kept. It builds into
 # this checkout's target/ (in CI still empty of release builds when this runs): a second run
-# rebuilds nothing, and the Python package's release build (scripts/test-python.sh) reuses
-# the dependencies compiled here instead of compiling them again.
+# compiles only the workspace's own crates again (see the trap below), and the Python
+# package's release build (scripts/test-python.sh) reuses the dependencies compiled here
+# instead of compiling them again.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
