@@ -57,18 +57,14 @@ proptest! {
         prop_assert_eq!(merge.leaves(), blocks as u64);
         let merged = merge.finish().unwrap();
         prop_assert_eq!(merged.samples, m as u64);
-        let (_, s) = exact(data.view());
         let tol = f32_tol(d.max(m)) * (blocks as f64).sqrt();
-        for (i, &si) in s.iter().enumerate() {
-            let mi = merged.singular_values.get(i).map_or(0.0, |&x| f64::from(x));
-            prop_assert!((mi - si).abs() < tol * s[0], "σ{i}: {mi} vs {si}");
-        }
-        prop_assert!(projection_error(merged.basis.view(), data.view()) < tol);
+        let s1 =
+            check_exact_merge(merged.singular_values.view(), merged.basis.view(), data.view(), tol)?;
         prop_assert!(orthonormality_error(merged.basis.view()) < tol);
         // The tree's model of the same leaves: the same singular values, the same span.
         let tree = merge_tree(spaces, usize::MAX).unwrap();
         for (i, (&a, &b)) in merged.singular_values.iter().zip(&tree.singular_values).enumerate() {
-            prop_assert!(f64::from((a - b).abs()) < 2.0 * tol * s[0], "σ{i}: {a} vs tree {b}");
+            prop_assert!(f64::from((a - b).abs()) < 2.0 * tol * s1, "σ{i}: {a} vs tree {b}");
         }
     }
 

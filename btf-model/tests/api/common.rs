@@ -75,3 +75,21 @@ pub fn cols(d: ArrayView2<'_, f32>, lo: usize, hi: usize) -> Array2<f32> {
 pub fn f32_tol(dim: usize) -> f64 {
     64.0 * f64::from(f32::EPSILON) * (dim as f64).sqrt()
 }
+
+/// A merged model of all of `data` against its exact SVD: every singular value within
+/// `tol·σ₁`, and the basis captures the data to `tol` (relative projection error).
+/// Returns the exact σ₁.
+pub fn check_exact_merge(
+    sigma: ndarray::ArrayView1<'_, f32>,
+    basis: ArrayView2<'_, f32>,
+    data: ArrayView2<'_, f32>,
+    tol: f64,
+) -> Result<f64, proptest::test_runner::TestCaseError> {
+    let (_, s) = exact(data);
+    for (i, &si) in s.iter().enumerate() {
+        let mi = sigma.get(i).map_or(0.0, |&x| f64::from(x));
+        proptest::prop_assert!((mi - si).abs() < tol * s[0], "σ{i}: {mi} vs {si}");
+    }
+    proptest::prop_assert!(projection_error(basis, data) < tol);
+    Ok(s[0])
+}

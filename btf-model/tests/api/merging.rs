@@ -119,13 +119,8 @@ proptest! {
         prop_assert_eq!(incremental.leaves(), blocks as u64);
         let merged = merge_tree(spaces, usize::MAX).unwrap();
         prop_assert_eq!(&incremental.finish().unwrap(), &merged);
-        let (_, s) = exact(data.view());
         let tol = f32_tol(d.max(m)) * (blocks as f64).sqrt();
-        for (i, &si) in s.iter().enumerate() {
-            let mi = merged.singular_values.get(i).map_or(0.0, |&x| f64::from(x));
-            prop_assert!((mi - si).abs() < tol * s[0], "σ{i}: {mi} vs {si}");
-        }
-        prop_assert!(projection_error(merged.basis.view(), data.view()) < tol);
+        check_exact_merge(merged.singular_values.view(), merged.basis.view(), data.view(), tol)?;
     }
 }
 
