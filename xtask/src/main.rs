@@ -110,6 +110,14 @@ fn paper(root: &Path, args: &[String]) -> Result<()> {
     if sweeps {
         demo_args.push("--sweeps".into());
     }
+    // A run's record names the checkout's revision, so the binary must be built from the
+    // checkout's sources. Cargo can keep a workspace crate's release build fresh when another
+    // copy of the tree built into the same target folder (it hashes workspace crates by their
+    // relative path): forgetting their fingerprints makes it compile them again, about two
+    // minutes of a run that takes an hour; the third-party crates stay.
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map_or_else(|| root.join("target"), |t| root.join(PathBuf::from(t)));
+    forget_workspace_fingerprints(&target.join("release/.fingerprint"))?;
     cargo(root, &["build", "--release", "--quiet", "-p", "btf-cli"])?;
     let out = out.unwrap_or_else(|| root.join("docs/results").join(&preset));
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
@@ -122,9 +130,10 @@ fn paper(root: &Path, args: &[String]) -> Result<()> {
         std::thread::available_parallelism().map_or(1, |n| n.get()),
         command_output(root, "uname", &["-srm"]).unwrap_or_default().trim()
     );
+    let revision = format!("{}{}", revision.trim(), if dirty { "-dirty" } else { "" });
     let spec = serde_json::json!({
         "preset": preset,
-        "git_revision": format!("{}{}", revision.trim(), if dirty { "-dirty" } else { "" }),
+        "git_revision": revision,
         "machine": machine,
         "command": format!("cargo xtask paper {}", args.join(" ")).trim_end().to_string(),
         "runs": format!("btf demo --preset {preset} {}", demo_args.join(" ")).trim_end().to_string(),
@@ -135,13 +144,13 @@ fn paper(root: &Path, args: &[String]) -> Result<()> {
     let tmp = out.join(".spec.json.tmp");
     std::fs::write(&tmp, spec).context("writing spec.json")?;
     std::fs::rename(&tmp, out.join("spec.json")).context("writing spec.json")?;
-    let btf = root.join("target/release/btf");
+    let btf = target.join("release/btf");
     let status = Command::new(&btf)
         // -v: a line per finished stage, for the log of a run that takes hours.
         .args(["-v", "demo", "--preset", &preset, "--out"])
         .arg(&out)
         .args(&demo_args)
-        .env("BTF_GIT_REVISION", revision.trim())
+        .env("BTF_GIT_REVISION", &revision)
         .current_dir(root)
         .status()
         .with_context(|| format!("running {}", btf.display()))?;
@@ -149,6 +158,25 @@ fn paper(root: &Path, args: &[String]) -> Result<()> {
         bail!("btf demo failed ({status}); rerun the same command to resume");
     }
     println!("results: {}", out.display());
+    Ok(())
+}
+
+/// Removes the release fingerprints of the workspace's crates (all named `btf-*`), so that
+/// the next release build compiles them from this checkout's sources.
+fn forget_workspace_fingerprints(fingerprints: &Path) -> Result<()> {
+    let entries = match std::fs::read_dir(fingerprints) {
+        Ok(entries) => entries,
+        // No release build yet: nothing can be stale.
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(e).with_context(|| format!("reading {}", fingerprints.display())),
+    };
+    for entry in entries {
+        let entry = entry.with_context(|| format!("reading {}", fingerprints.display()))?;
+        if entry.file_name().to_string_lossy().starts_with("btf-") {
+            std::fs::remove_dir_all(entry.path())
+                .with_context(|| format!("removing {}", entry.path().display()))?;
+        }
+    }
     Ok(())
 }
 
@@ -170,4 +198,29 @@ fn workspace_root() -> PathBuf {
         .parent()
         .expect("xtask sits in the workspace root")
         .to_path_buf()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn forgets_only_the_workspace_crates_fingerprints() {
+        let dir = std::env::temp_dir().join(format!("xtask-fingerprints-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        for name in ["btf-core-0123abcd", "btf-cli-4567ef01", "anyhow-89ab", "xtask-cdef"] {
+            std::fs::create_dir_all(dir.join(name)).unwrap();
+            std::fs::write(dir.join(name).join("lib-x"), "hash").unwrap();
+        }
+        forget_workspace_fingerprints(&dir).unwrap();
+        let mut left: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        assert_eq!(left, ["anyhow-89ab", "xtask-cdef"]);
+        // A target folder without release builds is not an error.
+        forget_workspace_fingerprints(&dir.join("missing")).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
