@@ -172,7 +172,13 @@ fn a_run_resumes_from_committed_class_results() {
         let name = format!("classes/{class}.json");
         std::fs::copy(first.join(&name), clone.join(&name)).unwrap();
     }
-    let gravel = std::fs::read(clone.join("classes/gravel.json")).unwrap();
+    // Gravel's record says another revision measured it: the report must say so.
+    let gravel_path = clone.join("classes/gravel.json");
+    let mut gravel: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&gravel_path).unwrap()).unwrap();
+    gravel["git_revision"] = serde_json::json!("0123abc");
+    std::fs::write(&gravel_path, serde_json::to_vec(&gravel).unwrap()).unwrap();
+    let gravel = std::fs::read(&gravel_path).unwrap();
     // Cloth's record claims another result version: it must be measured again.
     let cloth_path = clone.join("classes/cloth.json");
     let mut cloth: serde_json::Value =
@@ -191,7 +197,20 @@ fn a_run_resumes_from_committed_class_results() {
     let recomputed: serde_json::Value =
         serde_json::from_slice(&std::fs::read(&cloth_path).unwrap()).unwrap();
     assert_eq!(recomputed["version"], serde_json::json!(btf_experiment::CLASS_RESULT_VERSION));
-    assert!(clone.join("report.md").is_file());
+    let report = std::fs::read_to_string(clone.join("report.md")).unwrap();
+    assert!(report.contains("- gravel: git 0123abc; machine: "), "{report}");
+    assert!(!report.contains("- cloth: git"), "cloth was measured by this run: {report}");
+    // The reused class's stages count in the total, this run's time does not include them.
+    let stages = |v: &serde_json::Value| -> f64 {
+        v["result"]["stages"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["seconds"].as_f64().unwrap())
+            .sum()
+    };
+    let all = stages(&serde_json::from_slice(&gravel).unwrap()) + stages(&recomputed);
+    assert!(report.contains(&format!("the classes' stages {all:.0} s in all")), "{all}: {report}");
 }
 
 /// A class finished by a `--classes` run is reused by a run of every class (which classes a

@@ -28,6 +28,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         git_revision: None,
         machine: format!("{} threads", rayon_threads()),
         classes,
+        // Every class was measured by this run.
+        origins: Vec::new(),
         seconds: start.elapsed().as_secs_f64(),
     };
     write_report(&out, &report)?;

@@ -29,7 +29,7 @@ pub use figures::{
 pub use font::FONT_FAMILY;
 pub use plot::{log_ticks, nice_ticks, tick_label};
 pub use preset::{PAPER_TABLE1, PAPER_TABLE2, Preset};
-pub use report::{ExperimentReport, write_report};
+pub use report::{ClassOrigin, ExperimentReport, write_report};
 pub use run::{
     CLASS_RESULT_VERSION, ClassResult, SamplingResult, SweepPoint, run_class, run_experiment,
     sweep_budgets,

@@ -21,8 +21,23 @@ pub struct ExperimentReport {
     pub machine: String,
     /// Per-class results.
     pub classes: Vec<ClassResult>,
-    /// Total wall time in seconds.
+    /// Where each class was measured. A resumed run reuses finished classes, which another
+    /// revision or machine may have measured; a class not listed was measured by this run.
+    pub origins: Vec<ClassOrigin>,
+    /// Wall time of this run in seconds. Classes it reused cost it nothing; each class's
+    /// stages keep the times they were measured in.
     pub seconds: f64,
+}
+
+/// The revision and machine that measured one class of a report.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct ClassOrigin {
+    /// The class id, as in [`ClassResult::class`].
+    pub class: String,
+    /// Git revision of the sources, when known.
+    pub git_revision: Option<String>,
+    /// Machine description, as [`ExperimentReport::machine`].
+    pub machine: String,
 }
 
 fn pct(v: f64) -> String {
@@ -202,14 +217,34 @@ impl ExperimentReport {
             p.pmap_grid,
             p.alg1_steps
         );
+        let staged: f64 = self.stages().iter().map(|st| st.seconds).sum();
         let _ = writeln!(
             s,
-            "Tool {}; git {}; machine: {}; total {:.0} s.\n",
+            "Tool {}; git {}; machine: {}; this run {:.0} s; the classes' stages {:.0} s in all.\n",
             self.tool_version,
             self.git_revision.as_deref().unwrap_or("unknown"),
             self.machine,
-            self.seconds
+            self.seconds,
+            staged
         );
+        let elsewhere: Vec<&ClassOrigin> = self
+            .origins
+            .iter()
+            .filter(|o| o.git_revision != self.git_revision || o.machine != self.machine)
+            .collect();
+        if !elsewhere.is_empty() {
+            s.push_str("Classes measured at another revision or on another machine (reused by this run):\n\n");
+            for o in elsewhere {
+                let _ = writeln!(
+                    s,
+                    "- {}: git {}; machine: {}",
+                    o.class,
+                    o.git_revision.as_deref().unwrap_or("unknown"),
+                    o.machine
+                );
+            }
+            s.push('\n');
+        }
         s.push_str(
             "## Table 1: projection errors (log Y, %; the paper's UBO2014 numbers in brackets)\n\n",
         );

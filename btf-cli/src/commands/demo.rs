@@ -5,7 +5,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use btf_experiment::{
-    CLASS_RESULT_VERSION, ClassResult, ExperimentReport, Preset, run_class, write_report,
+    CLASS_RESULT_VERSION, ClassOrigin, ClassResult, ExperimentReport, Preset, run_class,
+    write_report,
 };
 use btf_synth::Class;
 
@@ -75,13 +76,15 @@ pub fn run(args: Args) -> Result<()> {
     let bars = Bars::new();
     let start = Instant::now();
     let mut results = Vec::new();
+    let mut origins = Vec::new();
     let total = preset.classes.len();
     let mut run_seconds = Vec::new();
     for (i, &class) in preset.classes.iter().enumerate() {
         let done = done_dir.join(format!("{}.json", class.id()));
-        if let Some(previous) = load_done(&done, &preset)? {
+        if let Some((previous, origin)) = load_done(&done, &preset)? {
             log::warn!("{}: reusing the finished result in {}", class.id(), done.display());
             results.push(previous);
+            origins.push(origin);
             continue;
         }
         // Classes of one preset take about the same time: the mean of those run so far
@@ -113,6 +116,11 @@ pub fn run(args: Args) -> Result<()> {
             "result": &result,
         });
         btf_io::write_atomic(&done, serde_json::to_string_pretty(&record)?.as_bytes())?;
+        origins.push(ClassOrigin {
+            class: class.id().to_string(),
+            git_revision: git_revision(),
+            machine: machine(),
+        });
         results.push(result);
     }
     let report = ExperimentReport {
@@ -121,6 +129,7 @@ pub fn run(args: Args) -> Result<()> {
         git_revision: git_revision(),
         machine: machine(),
         classes: results,
+        origins,
         seconds: start.elapsed().as_secs_f64(),
     };
     write_report(&args.out, &report)?;
@@ -138,10 +147,10 @@ pub fn run(args: Args) -> Result<()> {
     emit(&format!("report: {}\n", args.out.join("report.md").display()))
 }
 
-/// A finished class from an earlier run with the same preset and result version, if there
-/// is one. Anything else in its place (other settings, an older version, a damaged file) is
+/// A finished class from an earlier run with the same preset and result version, with the
+/// revision and machine that measured it, if there is one. Anything else in its place (other settings, an older version, a damaged file) is
 /// recomputed and replaced, with a warning: the folder holds only this command's results.
-fn load_done(path: &Path, preset: &Preset) -> Result<Option<ClassResult>> {
+fn load_done(path: &Path, preset: &Preset) -> Result<Option<(ClassResult, ClassOrigin)>> {
     let Ok(text) = std::fs::read_to_string(path) else { return Ok(None) };
     let Ok(value) = serde_json::from_str::<serde_json::Value>(&text) else {
         log::warn!("{}: not a class result, recomputing", path.display());
@@ -163,8 +172,15 @@ fn load_done(path: &Path, preset: &Preset) -> Result<Option<ClassResult>> {
         log::warn!("{}: made with other settings, recomputing", path.display());
         return Ok(None);
     }
-    match serde_json::from_value(value["result"].clone()) {
-        Ok(result) => Ok(Some(result)),
+    match serde_json::from_value::<ClassResult>(value["result"].clone()) {
+        Ok(result) => {
+            let origin = ClassOrigin {
+                class: result.class.clone(),
+                git_revision: value["git_revision"].as_str().map(str::to_string),
+                machine: value["machine"].as_str().unwrap_or("unknown").to_string(),
+            };
+            Ok(Some((result, origin)))
+        }
         Err(e) => {
             log::warn!("{}: not a class result ({e}), recomputing", path.display());
             Ok(None)
