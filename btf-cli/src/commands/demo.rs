@@ -148,8 +148,9 @@ pub fn run(args: Args) -> Result<()> {
 }
 
 /// A finished class from an earlier run with the same preset and result version, with the
-/// revision and machine that measured it, if there is one. Anything else in its place (other settings, an older version, a damaged file) is
-/// recomputed and replaced, with a warning: the folder holds only this command's results.
+/// revision and machine that measured it, if there is one. Anything else in its place (other
+/// settings, an older version, a damaged file) is recomputed and replaced, with a warning:
+/// the folder holds only this command's results.
 fn load_done(path: &Path, preset: &Preset) -> Result<Option<(ClassResult, ClassOrigin)>> {
     let Ok(text) = std::fs::read_to_string(path) else { return Ok(None) };
     let Ok(value) = serde_json::from_str::<serde_json::Value>(&text) else {
